@@ -1,0 +1,24 @@
+"""Named numerical tolerances, in one place (CONVENTIONS: no stray literals).
+
+Every comparison against a tolerance in the core names one of these constants.
+"""
+
+#: Orthonormality and determinant check of user rotation matrices (CONVENTIONS: 1e-6).
+ROTATION_CHECK_TOL = 1e-6
+
+#: gamma^2 of Paden-Kahan subproblem 2 above -this counts as reachable; the tiny negative
+#: values that rounding produces on the reach boundary are clamped to gamma = 0.
+REACH_TOL = 1e-9
+
+#: |u'| below this (a point on the rotation axis) makes subproblem 1 degenerate.
+AXIS_DEGENERACY_TOL = 1e-9
+
+#: sin(elevation) below this is the ISB Y-X-Y gimbal lock (elevation 0 or 180 deg).
+GLOBE_LOCK_TOL = 1e-9
+
+#: AR_op values within this (radians) of the minimum count as ties (lexicographic winner).
+AR_OP_TIE_TOL = 1e-9
+
+#: Smallest angular distance (rad) from t2 = +-pi/2 for a branch to belong to a
+#: singularity-free cell in the singularity-consistent mode.
+CELL_TOL = 1e-9
