@@ -1,0 +1,54 @@
+"""yanarm_core: kinematics and design optimisation of the YANARM glenohumeral 3R mechanism.
+
+NumPy only (trimesh/scipy for the body and distances); radians and metres; leading batch
+axes everywhere. Conventions: see ``CONVENTIONS.md`` summarised in the README.
+"""
+
+from .coverage import Coverage, angles_in_intervals, check_intervals, coverage
+from .design_spec import (
+    DesignSpec,
+    default_design,
+    design_spec_from_json,
+    design_spec_to_json,
+    load_design_file,
+    make_design,
+)
+from .evaluate import DesignEvaluation, evaluate_design
+from .globe import arm_direction, globe_from_rotation, rotation_from_globe
+from .ik import IKResult, singularity_margin, solve_ik
+from .indicator import (
+    MODES,
+    RANGE_MEASURES,
+    SPREADS,
+    BestCombination,
+    best_combination,
+    branch_combinations,
+    joint_intervals,
+    spread_term,
+)
+from .mechanism import (
+    DEFAULT_UPPER_ARM_LENGTH_M,
+    FKResult,
+    forward_kinematics,
+    mechanism_axes,
+    mount_rotation,
+    moving_axes_j,
+    moving_axes_s,
+)
+from .poses import (
+    PRESETS,
+    REGIONS,
+    PoseSet,
+    gates_region,
+    load_pose_file,
+    named_pose_set,
+    pose_set_from_bytes,
+    pose_set_from_json,
+    pose_set_to_json,
+    preset_pose_set,
+)
+from .so3 import exp_so3, hat, rot_x, rot_y, rot_z, wrap_angle
+from .subproblems import SP1Result, SP2Result, paden_kahan_1, paden_kahan_2
+from .sweep import AlphaSweep, alpha_grid, sweep_alpha
+
+__all__ = [name for name in dir() if not name.startswith("_")]

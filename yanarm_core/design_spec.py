@@ -1,0 +1,186 @@
+"""The design being explored: link angle, mount, target poses and indicator options.
+
+One value type shared by the CLI (``--design FILE``), the HTTP API (``/api/design``) and the
+GUI, so the three cannot drift apart. The JSON form speaks degrees (``*_deg``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .indicator import MODES, RANGE_MEASURES, SPREADS
+from .poses import (
+    PRESETS,
+    REGIONS,
+    PoseSet,
+    named_pose_set,
+    pose_records_to_set,
+    pose_set_to_json,
+)
+from .validation import check_alpha, check_angle_range, check_choice, check_finite
+
+#: The built-in default design: the paper's optimum alpha = 72 deg, mount beta = 0, AAOS poses.
+DEFAULT_ALPHA_DEG = 72.0
+DEFAULT_PRESET = "aaos"
+#: Mount angles are searched and accepted in [-90, 90] deg (CONVENTIONS: mounting).
+BETA_LIMIT = math.pi / 2
+#: Largest design file read (bytes).
+MAX_DESIGN_FILE_BYTES = 5_000_000
+
+DESIGN_KEYS = (
+    "alpha_deg",
+    "beta1_deg",
+    "beta2_deg",
+    "axial_deg",
+    "preset",
+    "poses",
+    "mode",
+    "spread",
+    "range_measure",
+    "body",
+)
+
+
+@dataclass(frozen=True)
+class DesignSpec:
+    """A complete design (radians). Build with :func:`make_design` to validate."""
+
+    alpha: float
+    beta1: float
+    beta2: float
+    axial: float
+    preset: str | None
+    poses: PoseSet
+    mode: str = "paper"
+    spread: str = "std"
+    range_measure: str = "linear"
+    body: str | None = None
+
+    def replace(self, **changes: Any) -> DesignSpec:
+        """A copy with some fields changed, validated (``preset``/``axial`` rebuild the poses)."""
+        fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        if ("preset" in changes or "axial" in changes) and "poses" not in changes:
+            fields["poses"] = None
+        fields.update(changes)
+        return make_design(**fields)
+
+
+def make_design(
+    alpha: float = math.radians(DEFAULT_ALPHA_DEG),
+    beta1: float = 0.0,
+    beta2: float = 0.0,
+    axial: float = 0.0,
+    preset: str | None = DEFAULT_PRESET,
+    poses: PoseSet | None = None,
+    mode: str = "paper",
+    spread: str = "std",
+    range_measure: str = "linear",
+    body: str | None = None,
+) -> DesignSpec:
+    """Validated :class:`DesignSpec`. Poses come from ``poses`` if given, else the preset."""
+    alpha = float(check_alpha(alpha))
+    beta1 = float(check_angle_range("beta1", beta1, -BETA_LIMIT, BETA_LIMIT))
+    beta2 = float(check_angle_range("beta2", beta2, -BETA_LIMIT, BETA_LIMIT))
+    axial = float(check_angle_range("axial", axial, -math.pi, math.pi))
+    check_choice("mode", mode, MODES)
+    check_choice("spread", spread, SPREADS)
+    check_choice("range_measure", range_measure, RANGE_MEASURES)
+    if poses is None:
+        if preset is None:
+            raise ValueError("poses: give a preset or a list of poses")
+        check_choice("preset", preset, PRESETS + REGIONS)
+        poses = named_pose_set(preset, axial=axial)
+    else:
+        preset = None
+    if body is not None and not isinstance(body, str):
+        raise ValueError(f"body: expected a mesh file path or null, got {body!r}")
+    return DesignSpec(alpha, beta1, beta2, axial, preset, poses, mode, spread, range_measure, body)
+
+
+def default_design() -> DesignSpec:
+    """alpha 72 deg, beta 0, the ``aaos`` preset, the default body."""
+    return make_design()
+
+
+def _deg(obj: dict[str, Any], key: str, default: float) -> float:
+    value = obj.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{key}: expected a number, got {value!r}")
+    return math.radians(float(check_finite(key, value)))
+
+
+def design_spec_from_json(obj: Any, base: DesignSpec | None = None) -> DesignSpec:
+    """Design from its JSON object; missing keys come from ``base`` (default: the default design).
+
+    Keys: ``alpha_deg, beta1_deg, beta2_deg, axial_deg, preset, poses, mode, spread,
+    range_measure, body``. Unknown keys are refused (a typo must not pass silently).
+    """
+    if not isinstance(obj, dict):
+        raise ValueError(f"design: expected a JSON object, got {type(obj).__name__}")
+    unknown = sorted(set(obj) - set(DESIGN_KEYS))
+    if unknown:
+        raise ValueError(
+            f"design: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(DESIGN_KEYS)}"
+        )
+    b = base or default_design()
+    kwargs: dict[str, Any] = {
+        "alpha": _deg(obj, "alpha_deg", math.degrees(b.alpha)),
+        "beta1": _deg(obj, "beta1_deg", math.degrees(b.beta1)),
+        "beta2": _deg(obj, "beta2_deg", math.degrees(b.beta2)),
+        "axial": _deg(obj, "axial_deg", math.degrees(b.axial)),
+        "mode": obj.get("mode", b.mode),
+        "spread": obj.get("spread", b.spread),
+        "range_measure": obj.get("range_measure", b.range_measure),
+        "body": obj.get("body", b.body),
+    }
+    if obj.get("poses") is not None:
+        kwargs["poses"] = pose_records_to_set(obj["poses"], "design", math.degrees(kwargs["axial"]))
+        kwargs["preset"] = None
+    elif "preset" in obj:
+        kwargs["preset"] = obj["preset"]
+    elif b.preset is not None:
+        kwargs["preset"] = b.preset
+    else:
+        kwargs["poses"] = b.poses
+    return make_design(**kwargs)
+
+
+def design_spec_to_json(spec: DesignSpec) -> dict[str, Any]:
+    """JSON object of a design; ``poses`` is null when a preset defines them."""
+    return {
+        "alpha_deg": math.degrees(spec.alpha),
+        "beta1_deg": math.degrees(spec.beta1),
+        "beta2_deg": math.degrees(spec.beta2),
+        "axial_deg": math.degrees(spec.axial),
+        "preset": spec.preset,
+        "poses": None if spec.preset is not None else pose_set_to_json(spec.poses),
+        "mode": spec.mode,
+        "spread": spec.spread,
+        "range_measure": spec.range_measure,
+        "body": spec.body,
+    }
+
+
+def load_design_file(path: str | Path) -> DesignSpec:
+    """Read a design JSON file."""
+    p = Path(path)
+    try:
+        if p.stat().st_size > MAX_DESIGN_FILE_BYTES:
+            raise ValueError(f"design file {p.name!r}: larger than {MAX_DESIGN_FILE_BYTES} bytes")
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ValueError(f"design file {str(p)!r}: cannot be read ({exc.strerror})") from exc
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"design file {p.name!r}: not UTF-8 text") from exc
+    try:
+        obj = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(
+            f"design file {p.name!r}: invalid JSON ({exc.msg} at line {exc.lineno})"
+        ) from exc
+    return design_spec_from_json(obj)

@@ -1,0 +1,67 @@
+"""One design's evaluation: IK of every target pose, then the best AR_op combination.
+
+Paper sec. 3: each extreme pose is substituted into eq. (4), solved by the IK of eqs. (5)-(8),
+and the branch combination minimising AR_op gives the joint intervals.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .ik import IKResult, solve_ik
+from .indicator import BestCombination, best_combination
+from .poses import PoseSet, as_rotations
+from .validation import check_alpha, check_finite
+
+
+@dataclass(frozen=True)
+class DesignEvaluation:
+    """Result of :func:`evaluate_design`.
+
+    Attributes:
+        ik: IK of every pose (``theta (N, 2, 3)``).
+        best: the AR_op-minimising combination, or None when a pose is unreachable or no
+            combination is admissible in the chosen mode.
+        unreachable: indices of the poses outside the workspace.
+        mode, spread, range_measure: the options used (reports always say which).
+    """
+
+    ik: IKResult
+    best: BestCombination | None
+    unreachable: tuple[int, ...]
+    mode: str
+    spread: str
+    range_measure: str
+
+
+def evaluate_design(
+    alpha: float,
+    poses: PoseSet | ArrayLike,
+    *,
+    beta1: float = 0.0,
+    beta2: float = 0.0,
+    mode: str = "paper",
+    spread: str = "std",
+    range_measure: str = "linear",
+) -> DesignEvaluation:
+    """Evaluate a link angle ``alpha`` and mount ``(beta1, beta2)`` (rad) on target poses."""
+    alpha = float(check_alpha(alpha))
+    beta1 = float(check_finite("beta1", beta1))
+    beta2 = float(check_finite("beta2", beta2))
+    R = as_rotations(poses)
+    ik = solve_ik(alpha, R, beta1=beta1, beta2=beta2, validate=False)
+    combo = best_combination(
+        ik.theta, reachable=ik.reachable, mode=mode, spread=spread, range_measure=range_measure
+    )
+    unreachable = tuple(int(i) for i in np.flatnonzero(~ik.reachable))
+    return DesignEvaluation(
+        ik=ik,
+        best=combo if bool(combo.feasible) else None,
+        unreachable=unreachable,
+        mode=mode,
+        spread=spread,
+        range_measure=range_measure,
+    )

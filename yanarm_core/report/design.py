@@ -1,0 +1,119 @@
+"""JSON reports (degrees, metres) of the kinematics and the design indicator.
+
+The CLI's ``--json`` and the HTTP API return exactly these objects, and the GUI formats its
+readout from them, so the three cannot disagree.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..coverage import Coverage
+from ..evaluate import DesignEvaluation
+from ..ik import IKResult
+from ..indicator import BestCombination
+from ..mechanism import FKResult
+from ..poses import PoseSet, pose_set_to_json
+from ..sweep import AlphaSweep
+
+
+def _deg(x: Any) -> Any:
+    return np.degrees(np.asarray(x, dtype=float)).tolist()
+
+
+def best_to_json(best: BestCombination | None) -> dict[str, Any] | None:
+    """``{"ar_op_deg", "ranges_deg", "intervals_deg", "spread_deg", "branches"}`` or None."""
+    if best is None or not bool(np.all(best.feasible)):
+        return None
+    return {
+        "ar_op_deg": float(np.degrees(best.ar_op)),
+        "ranges_deg": _deg(best.ranges),
+        "intervals_deg": _deg(best.intervals),
+        "spread_deg": float(np.degrees(best.spread)),
+        "branches": [int(b) for b in np.asarray(best.branches)],
+    }
+
+
+def ik_to_json(ik: IKResult) -> list[dict[str, Any]]:
+    """One object per pose: reachable, both branches (deg), singularity margins (deg)."""
+    theta = np.asarray(ik.theta).reshape(-1, 2, 3)
+    reach = np.asarray(ik.reachable).reshape(-1)
+    margin = np.asarray(ik.singularity_margin).reshape(-1, 2)
+    return [
+        {
+            "reachable": bool(reach[i]),
+            "branches_deg": _deg(theta[i]),
+            "singularity_margin_deg": _deg(margin[i]),
+        }
+        for i in range(theta.shape[0])
+    ]
+
+
+def fk_to_json(fk: FKResult) -> list[dict[str, Any]]:
+    """One object per joint vector: the rotation in J and the elbow position (m)."""
+    R = np.asarray(fk.rotation_j).reshape(-1, 3, 3)
+    p = np.asarray(fk.elbow_j).reshape(-1, 3)
+    return [{"rotation": R[i].tolist(), "elbow_m": p[i].tolist()} for i in range(R.shape[0])]
+
+
+def evaluation_to_json(
+    evaluation: DesignEvaluation,
+    *,
+    alpha: float,
+    beta1: float,
+    beta2: float,
+    poses: PoseSet,
+) -> dict[str, Any]:
+    """The ``evaluate --json`` object (issue 2, item 5)."""
+    return {
+        "alpha_deg": math.degrees(alpha),
+        "beta1_deg": math.degrees(beta1),
+        "beta2_deg": math.degrees(beta2),
+        "mode": evaluation.mode,
+        "spread": evaluation.spread,
+        "range_measure": evaluation.range_measure,
+        "poses": pose_set_to_json(poses),
+        "ik": ik_to_json(evaluation.ik),
+        "best": best_to_json(evaluation.best),
+        "unreachable": list(evaluation.unreachable),
+    }
+
+
+def sweep_to_json(
+    sweep: AlphaSweep, *, mode: str, spread: str, range_measure: str
+) -> dict[str, Any]:
+    """The ``sweep --json`` object: AR_op per alpha (null where infeasible) and the best alpha."""
+    ar = np.degrees(sweep.ar_op)
+    best = None
+    if sweep.best_index is not None:
+        best = best_to_json(sweep.combos[sweep.best_index])
+        assert best is not None
+        best = {"alpha_deg": float(np.degrees(sweep.alphas[sweep.best_index])), **best}
+    return {
+        "mode": mode,
+        "spread": spread,
+        "range_measure": range_measure,
+        "alpha_deg": _deg(sweep.alphas),
+        "ar_op_deg": [float(v) if ok else None for v, ok in zip(ar, sweep.feasible, strict=True)],
+        "best": best,
+    }
+
+
+def coverage_to_json(cov: Coverage, *, targets: PoseSet, intervals: Any) -> dict[str, Any]:
+    """Covered fraction, the covered and missed pose names, and per-pose detail."""
+    names = targets.names
+    return {
+        "targets": targets.source,
+        "intervals_deg": _deg(intervals),
+        "fraction": cov.fraction,
+        "covered": int(np.sum(cov.covered)),
+        "total": len(names),
+        "reachable_fraction": float(np.mean(cov.reachable)) if len(names) else 0.0,
+        "poses": [
+            {"name": n, "covered": bool(c), "branch": int(b), "reachable": bool(r)}
+            for n, c, b, r in zip(names, cov.covered, cov.branch, cov.reachable, strict=True)
+        ],
+    }

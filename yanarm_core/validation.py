@@ -1,0 +1,92 @@
+"""Input checks: each raises ``ValueError`` whose message names the parameter, what is allowed
+and what was given (the pytransform3d ``check_*`` habit). Results are never exceptions: only
+bad *input* reaches this module.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .so3 import Array
+from .tolerances import ROTATION_CHECK_TOL
+
+
+def _describe(x: Array) -> str:
+    flat = x.ravel()
+    bad = flat[~np.isfinite(flat)]
+    return f"{bad[0]!r}" if bad.size else "finite values"
+
+
+def check_finite(name: str, value: ArrayLike) -> Array:
+    """Return ``value`` as a float array; reject NaN and infinity."""
+    try:
+        x = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: expected a number or array of numbers, got {value!r}") from exc
+    if not np.all(np.isfinite(x)):
+        raise ValueError(f"{name}: expected finite numbers, got {_describe(x)}")
+    return x
+
+
+def check_alpha(alpha: ArrayLike, name: str = "alpha") -> Array:
+    """The link angle must lie strictly inside (0, pi): at 0 or pi all three axes coincide."""
+    a = check_finite(name, alpha)
+    if np.any((a <= 0.0) | (a >= np.pi)):
+        worst = a.ravel()[np.argmax((a.ravel() <= 0) | (a.ravel() >= np.pi))]
+        raise ValueError(
+            f"{name}: expected a link angle in (0, 180) deg exclusive, "
+            f"got {np.degrees(worst):.6g} deg"
+        )
+    return a
+
+
+def check_angle_range(name: str, value: ArrayLike, lo: float, hi: float) -> Array:
+    """Angles (rad) in the closed range ``[lo, hi]``; the message speaks degrees."""
+    x = check_finite(name, value)
+    if np.any((x < lo) | (x > hi)):
+        worst = x.ravel()[np.argmax((x.ravel() < lo) | (x.ravel() > hi))]
+        raise ValueError(
+            f"{name}: expected an angle in [{np.degrees(lo):.6g}, {np.degrees(hi):.6g}] deg, "
+            f"got {np.degrees(worst):.6g} deg"
+        )
+    return x
+
+
+def check_rotation_matrix(R: ArrayLike, name: str = "rotation") -> Array:
+    """Orthonormal with det +1 within ``ROTATION_CHECK_TOL`` (CONVENTIONS: raw matrices).
+
+    Accepts ``(*batch, 3, 3)``; the message names the first offending matrix.
+    """
+    M = check_finite(name, R)
+    if M.ndim < 2 or M.shape[-2:] != (3, 3):
+        raise ValueError(f"{name}: expected a 3x3 rotation matrix, got shape {M.shape}")
+    gram_err = np.abs(np.swapaxes(M, -1, -2) @ M - np.eye(3)).max(axis=(-1, -2))
+    det = np.linalg.det(M)
+    bad = (gram_err > ROTATION_CHECK_TOL) | (np.abs(det - 1.0) > ROTATION_CHECK_TOL)
+    if np.any(bad):
+        idx = np.unravel_index(np.argmax(bad), bad.shape) if bad.ndim else ()
+        where = f" (matrix {list(map(int, idx))})" if idx else ""
+        raise ValueError(
+            f"{name}{where}: expected a rotation matrix (R^T R = I and det R = +1 within "
+            f"{ROTATION_CHECK_TOL:g}), got |R^T R - I| = {np.max(gram_err[idx]):.3g}, "
+            f"det = {float(np.asarray(det)[idx]):.6g}"
+        )
+    return M
+
+
+def check_choice(name: str, value: object, allowed: Iterable[str]) -> str:
+    """One of a fixed set of option strings."""
+    options = tuple(allowed)
+    if value not in options:
+        raise ValueError(f"{name}: expected one of {', '.join(options)}, got {value!r}")
+    return str(value)
+
+
+def check_count(name: str, n: int, lo: int, hi: int, what: str = "items") -> int:
+    """A size limit, stated in the message."""
+    if n < lo or n > hi:
+        raise ValueError(f"{name}: expected {lo} to {hi} {what}, got {n}")
+    return n
