@@ -107,8 +107,11 @@ def preset_pose_set(name: str, axial: float = 0.0) -> PoseSet:
 
 
 def _inclusive_grid(lo: float, hi: float, step: float) -> Array:
-    n = int(math.ceil((hi - lo) / step - 1e-9)) + 1
-    return np.linspace(lo, hi, max(n, 2))
+    """``lo, lo + step, ...`` with ``hi`` appended, so the region's bounds are always sampled."""
+    grid = lo + step * np.arange(int(math.floor((hi - lo) / step + 1e-9)) + 1)
+    if hi - grid[-1] > 1e-9:
+        grid = np.append(grid, hi)
+    return grid
 
 
 def gates_region(
@@ -201,10 +204,9 @@ def pose_records_to_set(records: Any, source: str, default_axial_deg: float = 0.
             axial = _number(rec, "axial_deg", where) if "axial_deg" in rec else default_axial_deg
             if not 0.0 <= elev <= 180.0:
                 raise ValueError(f"{where}.elevation_deg: expected 0 to 180, got {elev:g}")
-            mats[i] = rotation_from_globe(
-                math.radians(plane), math.radians(elev), math.radians(axial)
-            )
-    return _pose_set(names, mats, source)
+            globe[i] = np.radians([plane, elev, axial])
+            mats[i] = rotation_from_globe(*globe[i])
+    return _pose_set(names, mats, source, globe)
 
 
 def pose_set_from_json(obj: Any, source: str = "json") -> PoseSet:

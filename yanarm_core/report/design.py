@@ -96,7 +96,7 @@ def sweep_to_json(
         "mode": mode,
         "spread": spread,
         "range_measure": range_measure,
-        "alpha_deg": _deg(sweep.alphas),
+        "alpha_deg": [round(a, 9) for a in _deg(sweep.alphas)],
         "ar_op_deg": [float(v) if ok else None for v, ok in zip(ar, sweep.feasible, strict=True)],
         "best": best,
     }

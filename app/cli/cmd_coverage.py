@@ -1,0 +1,116 @@
+"""``yanarm coverage``: which target poses a design reaches within its joint intervals."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from yanarm_core import PRESETS, REGIONS, coverage, evaluate_design, load_pose_file, named_pose_set
+from yanarm_core.paper import paper_intervals
+from yanarm_core.report import coverage_to_json
+
+from .options import add_design_options, add_output_options, design_from_args, emit, fmt_interval
+
+
+def register(subparsers: Any) -> None:
+    p = subparsers.add_parser(
+        "coverage",
+        help="share of target poses reached within the joint intervals",
+        description="Coverage of a target set or region by a design: a pose counts when one "
+        "IK branch lies inside the joint intervals (by default the design's own AR_op optimum).",
+    )
+    add_design_options(p)
+    p.add_argument(
+        "--targets",
+        default="adl-gates",
+        metavar="NAME|FILE",
+        help=f"target set: {', '.join(PRESETS + REGIONS)} or a pose file (default %(default)s)",
+    )
+    p.add_argument(
+        "--step", type=float, default=10.0, metavar="DEG", help="grid step of a region (default 10)"
+    )
+    p.add_argument(
+        "--intervals",
+        metavar="LO:HI,LO:HI,LO:HI|paper",
+        help="joint intervals in degrees, or 'paper' for the paper's (-58,123),(-142,15),(-96,0)",
+    )
+    add_output_options(p)
+    p.set_defaults(func=run)
+
+
+def parse_intervals(text: str) -> np.ndarray:
+    if text == "paper":
+        return paper_intervals()
+    try:
+        pairs = [tuple(float(v) for v in part.split(":")) for part in text.split(",")]
+    except ValueError as exc:
+        raise ValueError(
+            f"--intervals: expected LO:HI,LO:HI,LO:HI in degrees, got {text!r}"
+        ) from exc
+    if len(pairs) != 3 or any(len(p) != 2 for p in pairs):
+        raise ValueError(f"--intervals: expected three LO:HI pairs, got {text!r}")
+    return np.radians(np.array(pairs))
+
+
+def table(payload: dict[str, Any]) -> str:
+    lines = [
+        f"targets {payload['targets']}: {payload['covered']}/{payload['total']} covered "
+        f"({100 * payload['fraction']:.1f} %), {100 * payload['reachable_fraction']:.1f} % in the workspace",
+        "intervals deg: "
+        + "  ".join(
+            f"t{i + 1} {fmt_interval(iv)}" for i, iv in enumerate(payload["intervals_deg"])
+        ),
+    ]
+    missed = [p["name"] for p in payload["poses"] if not p["covered"]]
+    if missed:
+        shown = missed[:20]
+        lines.append(
+            f"not covered ({len(missed)}): "
+            + "; ".join(shown)
+            + (" ..." if len(missed) > 20 else "")
+        )
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    spec = design_from_args(args)
+    if not math.isfinite(args.step):
+        raise ValueError(f"--step: expected a finite step in degrees, got {args.step}")
+    if args.targets in PRESETS + REGIONS:
+        targets = named_pose_set(args.targets, axial=spec.axial, step=math.radians(args.step))
+    elif Path(args.targets).suffix.lower() in (".json", ".csv"):
+        targets = load_pose_file(args.targets)
+    else:
+        raise ValueError(
+            f"--targets: expected one of {', '.join(PRESETS + REGIONS)} or a .json/.csv pose file, got {args.targets!r}"
+        )
+    if args.intervals:
+        intervals = parse_intervals(args.intervals)
+    else:
+        ev = evaluate_design(
+            spec.alpha,
+            spec.poses,
+            beta1=spec.beta1,
+            beta2=spec.beta2,
+            mode=spec.mode,
+            spread=spec.spread,
+            range_measure=spec.range_measure,
+        )
+        if ev.best is None:
+            raise ValueError(
+                "design: no feasible branch combination for its own poses "
+                f"(unreachable: {list(ev.unreachable)}); give --intervals"
+            )
+        intervals = ev.best.intervals
+    cov = coverage(spec.alpha, targets, intervals, beta1=spec.beta1, beta2=spec.beta2)
+    payload = {
+        "alpha_deg": math.degrees(spec.alpha),
+        "beta1_deg": math.degrees(spec.beta1),
+        "beta2_deg": math.degrees(spec.beta2),
+        **coverage_to_json(cov, targets=targets, intervals=intervals),
+    }
+    return emit(args, payload, table)

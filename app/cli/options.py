@@ -1,0 +1,113 @@
+"""Options shared by the CLI commands and their conversion to a :class:`DesignSpec`.
+
+Degrees at this edge (``--alpha 72``), radians in the core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Callable
+from typing import Any
+
+from yanarm_core import (
+    MODES,
+    PRESETS,
+    RANGE_MEASURES,
+    REGIONS,
+    SPREADS,
+    DesignSpec,
+    default_design,
+    load_design_file,
+    load_pose_file,
+)
+
+
+def add_design_options(parser: argparse.ArgumentParser, *, alpha: bool = True) -> None:
+    """``--design``, ``--alpha``, ``--beta1/2``, ``--preset``/``--poses``, ``--axial``, options."""
+    g = parser.add_argument_group("design (defaults: alpha 72, beta 0, preset aaos)")
+    g.add_argument("--design", metavar="FILE", help="design JSON file to start from")
+    if alpha:
+        g.add_argument("--alpha", type=float, metavar="DEG", help="link angle, 0 < alpha < 180")
+    g.add_argument("--beta1", type=float, metavar="DEG", help="mount angle about Z, -90..90")
+    g.add_argument("--beta2", type=float, metavar="DEG", help="mount angle about X, -90..90")
+    src = g.add_mutually_exclusive_group()
+    src.add_argument("--preset", choices=PRESETS + REGIONS, help="target pose preset")
+    src.add_argument("--poses", metavar="FILE", help="pose file (.json or .csv)")
+    g.add_argument("--axial", type=float, metavar="DEG", help="axial rotation of preset poses")
+    g.add_argument("--mode", choices=MODES, help="AR_op mode (default paper)")
+    g.add_argument("--spread", choices=SPREADS, help="spread term st123 (default std)")
+    g.add_argument(
+        "--range-measure", choices=RANGE_MEASURES, help="joint range measure (default linear)"
+    )
+
+
+def add_output_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+
+def design_from_args(args: argparse.Namespace) -> DesignSpec:
+    """The design of ``--design`` (or the default) with the explicit options applied."""
+    spec = load_design_file(args.design) if getattr(args, "design", None) else default_design()
+    changes: dict[str, Any] = {}
+    for opt, field in (
+        ("alpha", "alpha"),
+        ("beta1", "beta1"),
+        ("beta2", "beta2"),
+        ("axial", "axial"),
+    ):
+        value = getattr(args, opt, None)
+        if value is not None:
+            if not math.isfinite(value):
+                raise ValueError(f"--{opt}: expected a finite angle in degrees, got {value}")
+            changes[field] = math.radians(value)
+    for opt in ("mode", "spread", "range_measure"):
+        if getattr(args, opt, None) is not None:
+            changes[opt] = getattr(args, opt)
+    if getattr(args, "poses", None):
+        changes["poses"] = load_pose_file(args.poses)
+        changes["preset"] = None
+    elif getattr(args, "preset", None):
+        changes["preset"] = args.preset
+    return spec.replace(**changes) if changes else spec
+
+
+def parse_range_deg(text: str, name: str) -> tuple[float, float, float]:
+    """``START:STOP:STEP`` in degrees -> radians."""
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise ValueError(f"{name}: expected START:STOP:STEP in degrees, got {text!r}")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError as exc:
+        raise ValueError(f"{name}: expected numbers in START:STOP:STEP, got {text!r}") from exc
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{name}: expected finite numbers, got {text!r}")
+    return tuple(math.radians(v) for v in values)  # type: ignore[return-value]
+
+
+def emit(
+    args: argparse.Namespace, payload: dict[str, Any], table: Callable[[dict[str, Any]], str]
+) -> int:
+    """Print ``payload`` as JSON (``--json``) or as a readable table; exit code 0."""
+    if getattr(args, "json", False):
+        json.dump(payload, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        sys.stdout.write(table(payload).rstrip() + "\n")
+    return 0
+
+
+def fmt_interval(iv: list[float]) -> str:
+    return f"[{iv[0]:8.2f}, {iv[1]:8.2f}]"
+
+
+def design_header(payload: dict[str, Any]) -> str:
+    keys = ("alpha_deg", "beta1_deg", "beta2_deg")
+    head = "  ".join(f"{k.removesuffix('_deg')} {payload[k]:.2f} deg" for k in keys if k in payload)
+    opts = "  ".join(
+        f"{k} {payload[k]}" for k in ("mode", "spread", "range_measure") if k in payload
+    )
+    return f"{head}\n{opts}"
