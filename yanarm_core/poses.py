@@ -271,9 +271,10 @@ def pose_set_to_json(poses: PoseSet) -> list[dict[str, Any]]:
     return [
         {
             "name": name,
-            "plane_deg": float(g[i, 0]),
-            "elevation_deg": float(g[i, 1]),
-            "axial_deg": float(g[i, 2]),
+            # Rounded: angles recovered from a matrix carry 1e-14 noise; the matrix is exact.
+            "plane_deg": round(float(g[i, 0]), 9),
+            "elevation_deg": round(float(g[i, 1]), 9),
+            "axial_deg": round(float(g[i, 2]), 9),
             "rotation": poses.rotations_j[i].tolist(),
         }
         for i, name in enumerate(poses.names)

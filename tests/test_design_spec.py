@@ -1,0 +1,56 @@
+"""The shared design value (CLI --design, /api/design, GUI)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from yanarm_core import default_design, design_spec_from_json, design_spec_to_json, load_design_file
+
+
+def test_default_design():
+    d = default_design()
+    assert np.degrees(d.alpha) == pytest.approx(72) and d.beta1 == d.beta2 == 0
+    assert d.preset == "aaos" and len(d.poses) == 4 and d.mode == "paper"
+
+
+def test_json_round_trip_with_custom_poses():
+    obj = {"alpha_deg": 80, "beta1_deg": 10, "poses": [{"name": "A", "plane_deg": 20, "elevation_deg": 90}],
+           "mode": "consistent", "range_measure": "circular"}
+    d = design_spec_from_json(obj)
+    assert d.preset is None and d.poses.names == ("A",)
+    again = design_spec_from_json(design_spec_to_json(d))
+    assert design_spec_to_json(again) == design_spec_to_json(d)
+
+
+def test_partial_update_keeps_base():
+    base = design_spec_from_json({"alpha_deg": 60, "preset": "adl-namdari"})
+    d = design_spec_from_json({"beta2_deg": -20}, base=base)
+    assert np.degrees(d.alpha) == pytest.approx(60) and d.preset == "adl-namdari"
+    assert np.degrees(d.beta2) == pytest.approx(-20)
+
+
+@pytest.mark.parametrize(
+    ("obj", "message"),
+    [
+        ({"alpha_deg": 0}, "alpha: expected a link angle in"),
+        ({"alpha_deg": "72"}, "alpha_deg: expected a number"),
+        ({"beta1_deg": 120}, r"beta1: expected an angle in \[-90, 90\] deg, got 120 deg"),
+        ({"mode": "x"}, "mode: expected one of paper, consistent"),
+        ({"preset": "nope"}, "preset: expected one of"),
+        ({"alfa_deg": 72}, "design: unknown key"),
+        ([], "design: expected a JSON object"),
+    ],
+)
+def test_bad_design(obj, message):
+    with pytest.raises(ValueError, match=message):
+        design_spec_from_json(obj)
+
+
+def test_design_file(tmp_path):
+    f = tmp_path / "d.json"
+    f.write_text(json.dumps({"alpha_deg": 75}))
+    assert np.degrees(load_design_file(f).alpha) == pytest.approx(75)
+    f.write_text("{nope")
+    with pytest.raises(ValueError, match="invalid JSON"):
+        load_design_file(f)

@@ -1,0 +1,317 @@
+"""Signed-distance grid of a body mesh: build, disk cache, trilinear lookup.
+
+Sign convention (CONVENTIONS: JL): **positive outside** the body (clear), negative inside.
+trimesh's ``proximity.signed_distance`` is positive *inside*; the exact fallback here negates it.
+
+Build (about 3 s for the default body, 96^3 nodes over a 0.5 m cube):
+
+1. 200k area-weighted surface samples with their face ids, in a KD-tree.
+2. Nodes within ``BAND_M`` of a sample (a bounded KD query, fast) get the exact distance to
+   the faces of their 8 nearest samples (point-triangle closest points).
+3. Every other node takes the face that is closest to the nearest band node (a Euclidean
+   feature transform of the band, ``scipy.ndimage.distance_transform_edt``) and its exact
+   distance to that face. Far from the surface the closest face changes slowly, so this is
+   exact wherever the nearest band node shares the node's closest face, and an upper bound
+   elsewhere. (An unbounded KD query of every node took 24 s: far nodes see too many
+   near-equidistant samples.)
+4. The sign of every node from an exact inside test (embree ray casts, ``mesh.contains``).
+
+Lookup: trilinear interpolation (``scipy.ndimage.map_coordinates``, order 1). Query points
+within one grid spacing of the surface take their sign from the exact inside test; points
+outside the grid cube fall back to the exact trimesh query, so every answer is correct
+(only slower) wherever the mechanism goes.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+from numpy.typing import ArrayLike
+from scipy import ndimage
+from scipy.spatial import cKDTree
+
+from .so3 import Array
+from .validation import check_finite
+
+#: Half side (m) of the grid cube centred on the shoulder: link radii up to 0.2 m plus
+#: their tube and a margin fit inside.
+SDF_HALF_EXTENT_M = 0.25
+#: Nodes per axis: 96 gives a 5.3 mm spacing over 0.5 m (median error ~0.1 mm, tests).
+SDF_RESOLUTION = 96
+#: Allowed resolutions (memory: 160^3 float32 is 16 MB; build time grows with the cube).
+SDF_RESOLUTION_RANGE = (8, 160)
+#: Exact-distance band (m) around the surface (step 2 of the build).
+BAND_M = 0.02
+#: Surface samples for the KD-tree (spacing about 2.3 mm on the default body's 1 m^2).
+SURFACE_SAMPLES = 200_000
+#: Candidate faces per band node.
+BAND_CANDIDATES = 8
+#: Bump when the grid's content or layout changes: old cache files are then rebuilt.
+SDF_FORMAT_VERSION = 1
+#: Environment variable overriding the cache directory.
+CACHE_ENV = "YANARM_CACHE_DIR"
+
+
+def default_cache_dir() -> Path:
+    """``$YANARM_CACHE_DIR``, else ``$XDG_CACHE_HOME/yanarm``, else ``~/.cache/yanarm``."""
+    if os.environ.get(CACHE_ENV):
+        return Path(os.environ[CACHE_ENV])
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "yanarm"
+
+
+@dataclass(frozen=True, eq=False)
+class SDFGrid:
+    """Signed distances (m, positive outside) on a cubic grid of nodes.
+
+    Attributes:
+        values: ``(n, n, n)`` float32, index ``[i, j, k]`` at ``origin + spacing * (i, j, k)``.
+        origin: ``(3,)`` the node ``[0, 0, 0]`` (m).
+        spacing: node spacing (m).
+        content_hash: hash of the mesh it was built from (``yanarm_core.body``).
+    """
+
+    values: Array
+    origin: Array
+    spacing: float
+    content_hash: str
+
+    @property
+    def upper(self) -> Array:
+        """The node ``[n-1, n-1, n-1]`` (m)."""
+        return self.origin + self.spacing * (np.array(self.values.shape) - 1)
+
+    def inside_box(self, points: Array) -> Array:
+        """``(*b,)`` the points lie in the grid cube (where interpolation is valid)."""
+        return np.all((points >= self.origin) & (points <= self.upper), axis=-1)
+
+    def interpolate(self, points: Array) -> Array:
+        """Trilinear interpolation at ``points (*b, 3)``; clamps to the cube (callers mask)."""
+        p = np.asarray(points, dtype=float)
+        coords = ((p.reshape(-1, 3) - self.origin) / self.spacing).T
+        out = ndimage.map_coordinates(self.values, coords, order=1, mode="nearest", prefilter=False)
+        return out.reshape(p.shape[:-1]).astype(float)
+
+
+def _grid_nodes(half_extent: float, n: int) -> tuple[Array, float, Array]:
+    spacing = 2.0 * half_extent / (n - 1)
+    origin = np.full(3, -half_extent)
+    ax = origin[0] + spacing * np.arange(n)
+    nodes = np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), axis=-1).reshape(-1, 3)
+    return origin, spacing, nodes
+
+
+def _closest_on_faces(mesh: trimesh.Trimesh, points: Array, faces: Array) -> tuple[Array, Array]:
+    """Per point, the exact closest point over candidate faces ``(P, K)``: (distance, face)."""
+    P, K = faces.shape
+    cp = trimesh.triangles.closest_point(
+        mesh.triangles[faces.ravel()], np.repeat(points, K, axis=0)
+    ).reshape(P, K, 3)
+    d = np.linalg.norm(cp - points[:, None, :], axis=-1)
+    best = np.argmin(d, axis=1)
+    rows = np.arange(P)
+    return d[rows, best], faces[rows, best]
+
+
+def build_sdf_grid(
+    mesh: trimesh.Trimesh,
+    content_hash: str,
+    *,
+    half_extent: float = SDF_HALF_EXTENT_M,
+    resolution: int = SDF_RESOLUTION,
+    seed: int = 0,
+) -> SDFGrid:
+    """Build the signed-distance grid of a watertight mesh (module docstring, steps 1-4).
+
+    Args:
+        mesh: watertight obstacle in J (m).
+        content_hash: stored with the grid, to key the cache.
+        half_extent: half side (m) of the cube centred on the origin.
+        resolution: nodes per axis.
+        seed: surface-sampling seed (the build is deterministic for a given seed).
+    """
+    h = float(check_finite("half_extent", half_extent))
+    if h <= 0:
+        raise ValueError(f"half_extent: expected a positive half side (m), got {h:g}")
+    lo, hi = SDF_RESOLUTION_RANGE
+    if int(resolution) != resolution or not lo <= resolution <= hi:
+        raise ValueError(f"resolution: expected an integer in [{lo}, {hi}], got {resolution}")
+    n = int(resolution)
+    origin, spacing, nodes = _grid_nodes(h, n)
+
+    samples, sample_faces = trimesh.sample.sample_surface(mesh, SURFACE_SAMPLES, seed=seed)
+    tree = cKDTree(samples)
+    band_m = max(BAND_M, 1.5 * spacing)
+    d_near, _ = tree.query(nodes, k=1, distance_upper_bound=band_m, workers=-1)
+    band = np.isfinite(d_near)
+    if not band.any():  # the mesh lies far from the cube: widen the band to the cube diagonal
+        band_m = 4.0 * h
+        d_near, _ = tree.query(nodes, k=1, distance_upper_bound=band_m, workers=-1)
+        band = np.isfinite(d_near)
+
+    dist = np.empty(len(nodes))
+    face_of = np.empty(len(nodes), dtype=np.int64)
+    _, idx = tree.query(nodes[band], k=BAND_CANDIDATES, workers=-1)
+    dist[band], face_of[band] = _closest_on_faces(mesh, nodes[band], sample_faces[idx])
+
+    far = ~band
+    if far.any():
+        feature = ndimage.distance_transform_edt(
+            far.reshape(n, n, n), return_distances=False, return_indices=True
+        )
+        nearest_band = np.ravel_multi_index(tuple(feature.reshape(3, -1)), (n, n, n))
+        cand = face_of[nearest_band[far]][:, None]
+        dist[far], face_of[far] = _closest_on_faces(mesh, nodes[far], cand)
+
+    inside = mesh.contains(nodes)
+    values = np.where(inside, -dist, dist).reshape(n, n, n).astype(np.float32)
+    return SDFGrid(values=values, origin=origin, spacing=spacing, content_hash=content_hash)
+
+
+def _cache_path(cache_dir: Path, content_hash: str, half_extent: float, resolution: int) -> Path:
+    mm = int(round(half_extent * 1000))
+    return cache_dir / f"sdf-v{SDF_FORMAT_VERSION}-{content_hash}-{resolution}-{mm}mm.npz"
+
+
+def save_sdf_grid(grid: SDFGrid, path: Path) -> None:
+    """Write atomically: a temporary file in the same directory, then ``os.replace``.
+
+    A reader never sees a half-written file, and a crash leaves at most a stray ``.tmp``.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem + "-", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(
+                f,
+                values=grid.values,
+                origin=grid.origin,
+                spacing=np.float64(grid.spacing),
+                content_hash=np.str_(grid.content_hash),
+                version=np.int64(SDF_FORMAT_VERSION),
+            )
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load_sdf_grid(path: Path, content_hash: str, resolution: int) -> SDFGrid | None:
+    """The cached grid at ``path`` if it is readable and matches; ``None`` otherwise."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            values = z["values"]
+            ok = (
+                int(z["version"]) == SDF_FORMAT_VERSION
+                and str(z["content_hash"]) == content_hash
+                and values.shape == (resolution,) * 3
+                and values.dtype == np.float32
+                and bool(np.all(np.isfinite(values)))
+            )
+            if not ok:
+                return None
+            return SDFGrid(values, z["origin"].astype(float), float(z["spacing"]), content_hash)
+    except (OSError, ValueError, KeyError, EOFError):
+        return None  # missing, truncated or foreign file: rebuild it
+
+
+def cached_sdf_grid(
+    mesh: trimesh.Trimesh,
+    content_hash: str,
+    *,
+    cache_dir: str | Path | None = None,
+    half_extent: float = SDF_HALF_EXTENT_M,
+    resolution: int = SDF_RESOLUTION,
+) -> tuple[SDFGrid, bool]:
+    """The grid from the disk cache, or built and cached; returns ``(grid, was_cached)``.
+
+    The file name carries the mesh content hash, the resolution and the cube size, so a
+    changed mesh never reads a stale grid. An unwritable cache directory only costs a rebuild
+    next time.
+    """
+    directory = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    path = _cache_path(directory, content_hash, half_extent, resolution)
+    grid = load_sdf_grid(path, content_hash, resolution)
+    if grid is not None:
+        return grid, True
+    grid = build_sdf_grid(mesh, content_hash, half_extent=half_extent, resolution=resolution)
+    try:
+        save_sdf_grid(grid, path)
+    except OSError:
+        pass  # read-only or full disk: the grid still serves this process
+    return grid, False
+
+
+class ClearanceField:
+    """Signed distance to a body's obstacle mesh, fast (grid) with exact fallbacks.
+
+    Args:
+        mesh: the watertight obstacle (``BodyModel.obstacle``).
+        grid: its :class:`SDFGrid`.
+    """
+
+    def __init__(self, mesh: trimesh.Trimesh, grid: SDFGrid) -> None:
+        self.mesh = mesh
+        self.grid = grid
+        self.content_hash = grid.content_hash
+
+    def exact_signed_distance(self, points: ArrayLike) -> Array:
+        """Exact signed distance (trimesh closest point + inside test), positive outside."""
+        p = np.asarray(points, dtype=float)
+        flat = p.reshape(-1, 3)
+        if len(flat) == 0:
+            return np.zeros(p.shape[:-1])
+        _, d, _ = trimesh.proximity.closest_point(self.mesh, flat)
+        inside = self.mesh.contains(flat)
+        return np.where(inside, -d, d).reshape(p.shape[:-1])
+
+    def closest_points(self, points: ArrayLike) -> Array:
+        """Exact closest points on the body surface, ``(*b, 3)``."""
+        p = np.asarray(points, dtype=float)
+        cp, _, _ = trimesh.proximity.closest_point(self.mesh, p.reshape(-1, 3))
+        return cp.reshape(p.shape)
+
+    def signed_distance(self, points: ArrayLike) -> Array:
+        """Signed distance (m) at ``points (*b, 3)``, positive = clear of the body.
+
+        Grid lookup inside the cube; exact inside test for the sign within one spacing of
+        the surface; exact query outside the cube.
+        """
+        p = check_finite("points", points)
+        if p.ndim == 0 or p.shape[-1] != 3:
+            raise ValueError(f"points: expected shape (..., 3), got {p.shape}")
+        d = self.grid.interpolate(p)
+        flat_d = d.reshape(-1)
+        flat_p = p.reshape(-1, 3)
+        outside = ~self.grid.inside_box(flat_p)
+        if outside.any():
+            flat_d[outside] = self.exact_signed_distance(flat_p[outside])
+        near = (~outside) & (np.abs(flat_d) < self.grid.spacing)
+        if near.any():
+            inside = self.mesh.contains(flat_p[near])
+            flat_d[near] = np.where(inside, -1.0, 1.0) * np.abs(flat_d[near])
+        return flat_d.reshape(d.shape)
+
+
+def clearance_field(
+    body: object,
+    cache_dir: str | Path | None = None,
+    *,
+    half_extent: float = SDF_HALF_EXTENT_M,
+    resolution: int = SDF_RESOLUTION,
+) -> ClearanceField:
+    """The :class:`ClearanceField` of a ``BodyModel`` (grid from the disk cache or built)."""
+    mesh = body.obstacle  # type: ignore[attr-defined]
+    grid, _ = cached_sdf_grid(
+        mesh,
+        body.content_hash,  # type: ignore[attr-defined]
+        cache_dir=cache_dir,
+        half_extent=half_extent,
+        resolution=resolution,
+    )
+    return ClearanceField(mesh, grid)
