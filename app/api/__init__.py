@@ -1,0 +1,7 @@
+"""The HTTP API under ``/api``: one router per resource."""
+
+from . import design, design_eval, health, kinematics, mount
+
+ROUTERS = (health.router, kinematics.router, design_eval.router, mount.router, design.router)
+
+__all__ = ["ROUTERS"]

@@ -1,0 +1,32 @@
+"""What the routers read from the running app: the live viewer objects of its lifespan."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from fastapi import Request
+
+
+@dataclass
+class LiveObjects:
+    """The objects `create_app`'s lifespan builds and the routers share.
+
+    Attributes:
+        shared: The `SharedDesign` every browser follows.
+        body: The `BodyModel` of the running design.
+        field: The body's `ClearanceField` (JL lookups).
+        viser_server: The internal `viser.ViserServer`.
+        explorer: The viewer's `Explorer` on that server.
+    """
+
+    shared: Any
+    body: Any
+    field: Any
+    viser_server: Any
+    explorer: Any
+
+
+def live_objects(request: Request) -> LiveObjects:
+    """FastAPI dependency: the running app's :class:`LiveObjects`."""
+    return request.app.state.live

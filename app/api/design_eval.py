@@ -1,0 +1,82 @@
+"""``POST /api/evaluate``, ``/api/sweep`` and ``/api/coverage``: the design indicator AR_op.
+
+Each request is read as a design (``design_spec_from_json``, as the GUI and ``--design``
+files are) and answered with the CLI's ``--json`` report of the same core call.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from fastapi import APIRouter
+
+from yanarm_core.coverage import coverage
+from yanarm_core.design_spec import DesignSpec, design_spec_from_json
+from yanarm_core.evaluate import evaluate_design
+from yanarm_core.poses import named_pose_set, pose_records_to_set
+from yanarm_core.report import coverage_to_json, sweep_to_json
+from yanarm_core.sweep import alpha_grid, sweep_alpha
+
+from ..cli.cmd_evaluate import evaluation_payload
+from .responses import ReportResponse
+from .schemas import CoverageRequest, EvaluateRequest, SweepRequest
+
+router = APIRouter(tags=["design"])
+
+
+def _options(spec: DesignSpec) -> dict[str, str]:
+    return {"mode": spec.mode, "spread": spec.spread, "range_measure": spec.range_measure}
+
+
+@router.post("/evaluate", summary="AR_op, ranges, intervals and branches of one design")
+def evaluate(req: EvaluateRequest) -> ReportResponse:
+    # The CLI's own payload function: `yanarm evaluate --json` and this endpoint cannot differ.
+    return ReportResponse(evaluation_payload(design_spec_from_json(req.design_json())))
+
+
+@router.post("/sweep", summary="AR_op over a grid of link angles alpha (paper Fig. 4)")
+def sweep(req: SweepRequest) -> ReportResponse:
+    spec = design_spec_from_json(req.design_json())
+    grid = alpha_grid(
+        math.radians(req.alpha_start_deg),
+        math.radians(req.alpha_stop_deg),
+        math.radians(req.alpha_step_deg),
+    )
+    result = sweep_alpha(spec.poses, grid, beta1=spec.beta1, beta2=spec.beta2, **_options(spec))
+    return ReportResponse(sweep_to_json(result, **_options(spec)))
+
+
+@router.post("/coverage", summary="Share of target poses reached within the joint intervals")
+def coverage_of_targets(req: CoverageRequest) -> ReportResponse:
+    spec = design_spec_from_json(req.design_json())
+    if req.target_poses is not None:
+        targets = pose_records_to_set([p.record() for p in req.target_poses], "request targets")
+    else:
+        targets = named_pose_set(
+            req.targets or "adl-gates",
+            axial=spec.axial,
+            step=math.radians(req.target_step_deg),
+        )
+    if req.intervals_deg is not None:
+        intervals = np.radians(np.asarray(req.intervals_deg, dtype=float))
+    else:
+        evaluation = evaluate_design(
+            spec.alpha, spec.poses, beta1=spec.beta1, beta2=spec.beta2, **_options(spec)
+        )
+        if evaluation.best is None:
+            raise ValueError(
+                "intervals_deg: the design has no feasible branch combination on its own poses "
+                f"(unreachable: {list(evaluation.unreachable)}), so it has no joint intervals; "
+                "give intervals_deg"
+            )
+        intervals = evaluation.best.intervals
+    result = coverage(spec.alpha, targets, intervals, beta1=spec.beta1, beta2=spec.beta2)
+    return ReportResponse(
+        {
+            "alpha_deg": req.alpha_deg,
+            "beta1_deg": req.beta1_deg,
+            "beta2_deg": req.beta2_deg,
+            **coverage_to_json(result, targets=targets, intervals=intervals),
+        }
+    )

@@ -1,0 +1,243 @@
+"""Request bodies of the HTTP API: degrees and metres, with their limits stated in the schema.
+
+The limits here (``Field(ge=, le=)``) are the core's own (design-spec angle ranges, pose and
+sample limits), read from the core so the two cannot drift. Whatever the schema cannot say
+(a rotation matrix that is not orthonormal, paper mode on more than 12 poses) the core
+refuses with a ``ValueError``, which :mod:`app.api.errors` turns into the same 422.
+Responses are the core's JSON reports (``yanarm_core.report``), as in the CLI's ``--json``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from yanarm_core.design_spec import BETA_LIMIT, DEFAULT_ALPHA_DEG, DEFAULT_PRESET, DESIGN_KEYS
+from yanarm_core.indicator import MODES, RANGE_MEASURES, SPREADS
+from yanarm_core.mechanism import DEFAULT_UPPER_ARM_LENGTH_M
+from yanarm_core.poses import MAX_POSES, PRESETS, REGIONS
+from yanarm_core.sweep import MAX_SWEEP_SAMPLES
+
+#: Largest (beta1 x beta2) grid of one ``POST /api/mount`` (issue 4, item 5).
+MAX_MOUNTS = 100_000
+#: Largest grid step count per mount axis: 1 deg steps over [-90, 90] and then some.
+MAX_MOUNT_STEPS_PER_AXIS = 100_000
+#: Longest pose name accepted (a label, not a document).
+MAX_POSE_NAME_CHARS = 200
+
+BETA_LIMIT_DEG = math.degrees(BETA_LIMIT)
+
+# The core's option tuples become enums in the schema (Literal of a tuple = its members).
+Mode = Literal[MODES]  # type: ignore[valid-type]
+Spread = Literal[SPREADS]  # type: ignore[valid-type]
+RangeMeasure = Literal[RANGE_MEASURES]  # type: ignore[valid-type]
+PoseSetName = Literal[PRESETS + REGIONS]  # type: ignore[valid-type]
+
+Degrees = Annotated[float, Field(allow_inf_nan=False)]
+Row3 = Annotated[list[Degrees], Field(min_length=3, max_length=3)]
+
+
+class _Strict(BaseModel):
+    # A misspelt key must not pass silently (it would fall back to a default).
+    model_config = ConfigDict(extra="forbid")
+
+
+class PoseIn(_Strict):
+    """A target pose: ISB globe angles (deg) or a rotation matrix in J (pose-file format)."""
+
+    name: str | None = Field(None, max_length=MAX_POSE_NAME_CHARS, description="label")
+    plane_deg: float | None = Field(
+        None, ge=-360, le=360, allow_inf_nan=False, description="plane of elevation"
+    )
+    elevation_deg: float | None = Field(
+        None, ge=0, le=180, allow_inf_nan=False, description="elevation from the hanging arm"
+    )
+    axial_deg: float | None = Field(
+        None, ge=-360, le=360, allow_inf_nan=False, description="axial rotation (+ internal)"
+    )
+    rotation: Annotated[list[Row3], Field(min_length=3, max_length=3)] | None = Field(
+        None, description="3x3 rotation matrix R_J (rows), orthonormal with det +1"
+    )
+
+    @model_validator(mode="after")
+    def _one_form(self) -> PoseIn:
+        globe = self.plane_deg is not None or self.elevation_deg is not None
+        if self.rotation is not None and (globe or self.axial_deg is not None):
+            raise ValueError("give either rotation or the globe angles, not both")
+        if self.rotation is None and (self.plane_deg is None or self.elevation_deg is None):
+            raise ValueError("needs plane_deg and elevation_deg (axial_deg optional) or rotation")
+        return self
+
+    def record(self) -> dict[str, Any]:
+        """The pose-file object the core parses."""
+        return self.model_dump(exclude_none=True)
+
+
+PoseList = Annotated[list[PoseIn], Field(min_length=1, max_length=MAX_POSES)]
+
+
+class MountIn(_Strict):
+    """Link angle and mounting rotation ``R_JS = Rz(beta1) Rx(beta2)`` (CONVENTIONS)."""
+
+    alpha_deg: float = Field(
+        DEFAULT_ALPHA_DEG, gt=0, lt=180, allow_inf_nan=False, description="link angle alpha"
+    )
+    beta1_deg: float = Field(
+        0.0, ge=-BETA_LIMIT_DEG, le=BETA_LIMIT_DEG, allow_inf_nan=False, description="about Z"
+    )
+    beta2_deg: float = Field(
+        0.0, ge=-BETA_LIMIT_DEG, le=BETA_LIMIT_DEG, allow_inf_nan=False, description="about X"
+    )
+
+
+class PosesIn(_Strict):
+    """Target poses: ``poses`` if given, else ``preset`` (default aaos) at ``axial_deg``."""
+
+    axial_deg: float = Field(
+        0.0, ge=-180, le=180, allow_inf_nan=False, description="axial rotation of preset poses"
+    )
+    preset: PoseSetName | None = Field(None, description=f"pose set (default {DEFAULT_PRESET})")
+    poses: PoseList | None = Field(None, description=f"target poses, at most {MAX_POSES}")
+
+    @model_validator(mode="after")
+    def _one_pose_source(self) -> PosesIn:
+        if self.poses is not None and self.preset is not None:
+            raise ValueError("give either preset or poses, not both")
+        return self
+
+    def design_json(self) -> dict[str, Any]:
+        """The design-file object of this request for ``design_spec_from_json``.
+
+        Keys the request leaves unset take the default design's values there.
+        """
+        # Only design keys: a request's own keys (grids, targets) are not part of the design.
+        obj = self.model_dump(include=set(DESIGN_KEYS) - {"poses"}, exclude_none=True)
+        if self.poses is not None:
+            obj["poses"] = [p.record() for p in self.poses]
+        return obj
+
+
+class DesignIn(MountIn, PosesIn):
+    """A design in the design-file format: mount, target poses and indicator options."""
+
+    mode: Mode = Field("paper", description="paper, or consistent (singularity-consistent)")
+    spread: Spread = Field("std", description="spread term of AR_op")
+    range_measure: RangeMeasure = Field("linear", description="linear (paper) or circular")
+
+
+class FKRequest(MountIn):
+    """Joint angles to tool rotation and elbow position, paper eqs. (1)-(3)."""
+
+    theta_deg: Annotated[list[Row3], Field(min_length=1, max_length=MAX_POSES)] = Field(
+        ..., description=f"joint vectors (t1, t2, t3), at most {MAX_POSES}"
+    )
+    upper_arm_length_m: float = Field(
+        DEFAULT_UPPER_ARM_LENGTH_M, gt=0, le=2, allow_inf_nan=False, description="L of g_st(0)"
+    )
+
+
+class IKRequest(MountIn, PosesIn):
+    """Target poses to both IK branches, paper eqs. (4)-(8)."""
+
+
+class EvaluateRequest(DesignIn):
+    """A design to score with AR_op (paper section 3)."""
+
+
+class SweepRequest(DesignIn):
+    """AR_op over a grid of link angles (the paper's Figure 4); ``alpha_deg`` is ignored."""
+
+    alpha_start_deg: float = Field(1.0, gt=0, lt=180, allow_inf_nan=False)
+    alpha_stop_deg: float = Field(179.0, gt=0, lt=180, allow_inf_nan=False)
+    alpha_step_deg: float = Field(
+        1.0,
+        gt=0,
+        le=179,
+        allow_inf_nan=False,
+        description=f"grid step; at most {MAX_SWEEP_SAMPLES} samples",
+    )
+
+
+class CoverageRequest(DesignIn):
+    """Share of target poses the design reaches within its joint intervals.
+
+    The intervals are the design's (its best combination on its own poses) unless
+    ``intervals_deg`` is given.
+    """
+
+    targets: PoseSetName | None = Field(
+        "adl-gates", description="target pose set (ignored when target_poses is given)"
+    )
+    target_poses: PoseList | None = None
+    target_step_deg: float = Field(
+        10.0, ge=0.5, le=45, allow_inf_nan=False, description="grid step of a region target"
+    )
+    intervals_deg: (
+        Annotated[
+            list[Annotated[list[Degrees], Field(min_length=2, max_length=2)]],
+            Field(min_length=3, max_length=3),
+        ]
+        | None
+    ) = Field(None, description="[lo, hi] per joint (t1, t2, t3)")
+
+
+class GridAxis(_Strict):
+    """An inclusive grid ``start, start + step, ... <= stop`` of one mount angle."""
+
+    start_deg: float = Field(-BETA_LIMIT_DEG, ge=-BETA_LIMIT_DEG, le=BETA_LIMIT_DEG)
+    stop_deg: float = Field(BETA_LIMIT_DEG, ge=-BETA_LIMIT_DEG, le=BETA_LIMIT_DEG)
+    step_deg: float = Field(10.0, gt=0, le=2 * BETA_LIMIT_DEG, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> GridAxis:
+        if self.stop_deg < self.start_deg:
+            raise ValueError("stop_deg must not be below start_deg")
+        return self
+
+    def count(self) -> int:
+        """Number of grid values."""
+        # The small slack keeps stop itself when (stop - start) / step is a whole number
+        # that rounding left a hair below it.
+        return int(math.floor((self.stop_deg - self.start_deg) / self.step_deg + 1e-9)) + 1
+
+    def values_rad(self) -> np.ndarray:
+        """The grid (rad)."""
+        return np.radians(self.start_deg + self.step_deg * np.arange(self.count()))
+
+
+class MountRequest(DesignIn):
+    """Search (beta1, beta2) for the largest clearance JL with every pose reachable."""
+
+    beta1_grid: GridAxis = Field(default_factory=GridAxis)
+    beta2_grid: GridAxis = Field(default_factory=GridAxis)
+
+    @model_validator(mode="after")
+    def _grid_limit(self) -> MountRequest:
+        n = self.beta1_grid.count() * self.beta2_grid.count()
+        if n > MAX_MOUNTS:
+            raise ValueError(
+                f"beta1_grid x beta2_grid: {n} mounts, more than the {MAX_MOUNTS} allowed"
+            )
+        return self
+
+
+class DesignPut(DesignIn):
+    """Changes to the shared design; keys left out keep their current value."""
+
+    body: str | None = Field(None, description="body mesh of the running server (read-only)")
+
+    def changes(self) -> dict[str, Any]:
+        """The design-file keys this request sets, for ``SharedDesign.update``."""
+        obj = self.model_dump(include=set(DESIGN_KEYS) - {"poses"}, exclude_unset=True)
+        if "poses" in self.model_fields_set:
+            obj["poses"] = None if self.poses is None else [p.record() for p in self.poses]
+        # One source of poses: a new preset drops explicit poses and vice versa, otherwise the
+        # merge with the current design would keep the old source.
+        if obj.get("preset") is not None and "poses" not in obj:
+            obj["poses"] = None
+        if obj.get("poses") is not None and "preset" not in obj:
+            obj["preset"] = None
+        return obj

@@ -1,0 +1,149 @@
+"""Headless render of the explorer to PNG: Debian's chromium driven by Playwright.
+
+``yanarm snapshot`` and the browser tests share these steps: launch the system chromium (no
+browser download; PLATFORM-NOTES sec. 3), open the viewer page, wait until the viewer is
+connected and its readout is on the page, close viser's "software WebGL" notice, and take
+the screenshot once two consecutive frames agree (the client fades the scene in).
+"""
+
+from __future__ import annotations
+
+import io
+import shutil
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from playwright.sync_api import Browser, Page, Playwright
+
+    from .settings import Settings
+
+#: Chromium flags measured to work headless on this kind of machine (PLATFORM-NOTES sec. 3):
+#: software WebGL through SwiftShader; --disable-gpu connects a little faster.
+CHROMIUM_ARGS = (
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+)
+#: URL parameters of the viser client: a fixed device-pixel ratio (viser otherwise lowers it
+#: while the software renderer is slow, so frames would differ) and no logo over the scene.
+VIEWER_QUERY = "?fixedDpr=1&hideViserLogo"
+#: Text of the readout that shows the design has been computed and sent (viewer README).
+READY_TEXT = "AR_op"
+#: Screenshot sizes accepted (pixels).
+MIN_SIZE_PX, MAX_SIZE_PX = 64, 4096
+#: How long to wait for the page (seconds).
+PAGE_TIMEOUT_S = 30.0
+#: How long to wait for two identical frames before taking the last one (seconds).
+SETTLE_TIMEOUT_S = 8.0
+#: Pause between the frames compared while settling (seconds).
+SETTLE_INTERVAL_S = 0.25
+
+
+def chromium_path() -> str | None:
+    """The system chromium, or None when it is not installed."""
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def require_chromium() -> str:
+    """The system chromium's path, or a ``ValueError`` saying how to install it."""
+    path = chromium_path()
+    if path is None:
+        raise ValueError(
+            "chromium: not found on PATH; install Debian's package (apt-get install chromium)"
+        )
+    return path
+
+
+def launch_chromium(playwright: Playwright) -> Browser:
+    """Headless chromium from the system, never a downloaded one."""
+    return playwright.chromium.launch(executable_path=require_chromium(), args=list(CHROMIUM_ARGS))
+
+
+def viewer_url(base_url: str) -> str:
+    """The page URL for a server's base URL (``http://host:port/``)."""
+    return base_url.rstrip("/") + "/" + VIEWER_QUERY
+
+
+def open_viewer(page: Page, base_url: str, timeout_s: float = PAGE_TIMEOUT_S) -> None:
+    """Load the viewer and wait until it is connected and shows the readout."""
+    page.goto(viewer_url(base_url), timeout=timeout_s * 1000)
+    page.wait_for_selector("canvas", timeout=timeout_s * 1000)
+    page.get_by_text(READY_TEXT).first.wait_for(timeout=timeout_s * 1000)
+    dismiss_notifications(page)
+
+
+def dismiss_notifications(page: Page) -> None:
+    """Close the client's notices (it always warns about software WebGL headless)."""
+    buttons = page.locator(".mantine-Notification-closeButton")
+    for _ in range(buttons.count()):
+        buttons.first.click()
+
+
+def settled_screenshot(
+    page: Page, timeout_s: float = SETTLE_TIMEOUT_S, interval_s: float = SETTLE_INTERVAL_S
+) -> bytes:
+    """A PNG of the page once two consecutive frames are identical (or at the timeout)."""
+    deadline = time.monotonic() + timeout_s
+    previous = page.screenshot()
+    while time.monotonic() < deadline:
+        time.sleep(interval_s)
+        current = page.screenshot()
+        if current == previous:
+            return current
+        previous = current
+    return previous
+
+
+def check_size(width: int, height: int) -> None:
+    """Screenshot size within ``MIN_SIZE_PX..MAX_SIZE_PX``."""
+    for name, value in (("width", width), ("height", height)):
+        if not MIN_SIZE_PX <= value <= MAX_SIZE_PX:
+            raise ValueError(f"{name}: expected {MIN_SIZE_PX} to {MAX_SIZE_PX} pixels, got {value}")
+
+
+def render_page_png(base_url: str, width: int, height: int) -> bytes:
+    """PNG of the viewer served at ``base_url``, ``width`` x ``height`` pixels."""
+    from playwright.sync_api import sync_playwright
+
+    check_size(width, height)
+    with sync_playwright() as playwright:
+        browser = launch_chromium(playwright)
+        try:
+            page = browser.new_page(viewport={"width": width, "height": height})
+            open_viewer(page, base_url)
+            return settled_screenshot(page)
+        finally:
+            browser.close()
+
+
+def render_snapshot(settings: Settings, out: Path, width: int, height: int) -> Path:
+    """Start the server on a free port, render the viewer and write the PNG to ``out``.
+
+    Args:
+        settings: Server settings (the design file among them); the port is replaced by 0.
+        out: PNG file to write; its folder must exist.
+        width, height: Image size in pixels.
+    """
+    from dataclasses import replace
+
+    from PIL import Image
+
+    from .web import BackgroundServer
+
+    check_size(width, height)
+    out = Path(out)
+    if out.suffix.lower() != ".png":
+        raise ValueError(f"out: expected a .png file name, got {str(out)!r}")
+    if not out.parent.is_dir():
+        raise ValueError(f"out: folder {str(out.parent)!r} does not exist")
+    require_chromium()
+    with BackgroundServer(replace(settings, port=0)) as server:
+        png = render_page_png(server.url, width, height)
+    Image.open(io.BytesIO(png)).verify()
+    out.write_bytes(png)
+    return out

@@ -1,0 +1,300 @@
+"""One origin: the viewer page at ``/``, the HTTP API under ``/api``, its docs at ``/docs``.
+
+viser 1.1.1 listens on its own non-ASGI port (PLATFORM-NOTES sec. 2), so the lifespan starts it
+on an internal loopback port and :mod:`app.proxy` relays the page's websocket to it. The page
+is viser's bundled ``client/build/index.html``; served at ``/``, the client opens its websocket
+at the page URL without the trailing slash, i.e. ``ws://<origin>/``.
+
+:class:`WebServer` runs the app with uvicorn on a socket bound up front (so a busy port is a
+clear error and port 0 gives a free one) and ends cleanly on SIGINT/SIGTERM; it runs in the
+main thread (`yanarm serve`) or in a background thread (`yanarm snapshot`, the tests).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import gzip
+import io
+import logging
+import signal
+import socket
+import threading
+import time
+from collections.abc import AsyncIterator, Callable, Iterator
+from contextlib import asynccontextmanager
+from pathlib import Path
+
+import uvicorn
+import viser
+from fastapi import FastAPI, Request, WebSocket
+from fastapi.responses import Response
+from starlette.concurrency import run_in_threadpool
+
+from yanarm_core.design_spec import DesignSpec, default_design, load_design_file
+
+from .api import ROUTERS
+from .api.deps import LiveObjects
+from .api.errors import install_error_handlers
+from .proxy import proxy_websocket
+from .settings import VISER_INTERNAL_HOST, Settings
+
+logger = logging.getLogger("yanarm.web")
+
+#: Seconds uvicorn waits for open connections (viewer websockets) before cancelling them.
+GRACEFUL_SHUTDOWN_S = 2
+#: Largest websocket message accepted from a browser: ``client.get_render`` PNGs are large.
+WS_MAX_BROWSER_MESSAGE_BYTES = 64 * 1024 * 1024
+#: Seconds a background server may take to start (the default body's SDF grid is built once
+#: and cached; a cold build takes several seconds on a 2-core machine).
+START_TIMEOUT_S = 120.0
+
+
+def viser_index_html() -> bytes:
+    """viser's self-contained client page (819 KB; the JS is embedded, no CDN)."""
+    return (Path(viser.__file__).parent / "client" / "build" / "index.html").read_bytes()
+
+
+def _start_viser(port: int) -> viser.ViserServer:
+    # viser prints a banner with its internal URL even with verbose=False; users should see
+    # only the public URL, so the banner goes to the debug log.
+    banner = io.StringIO()
+    with contextlib.redirect_stdout(banner):
+        server = viser.ViserServer(host=VISER_INTERNAL_HOST, port=port, verbose=False)
+    logger.debug("viser internal server: %s", banner.getvalue().strip())
+    return server
+
+
+def design_from_settings(settings: Settings) -> DesignSpec:
+    """The design to start from: the ``--design`` file, or the built-in default design."""
+    if settings.design_file is None:
+        return default_design()
+    return load_design_file(settings.design_file)
+
+
+def build_live_objects(settings: Settings, spec: DesignSpec) -> LiveObjects:
+    """Load the body and its clearance field, start viser and the explorer on it."""
+    from yanarm_core.body import default_body, load_body
+    from yanarm_core.clearance import clearance_field
+
+    from .viewer import Explorer, SharedDesign
+
+    body = default_body() if spec.body is None else load_body(spec.body)
+    field = clearance_field(body, cache_dir=settings.cache_dir)
+    server = _start_viser(settings.viser_port)
+    try:
+        shared = SharedDesign(spec)
+        explorer = Explorer(server, shared, body, field)
+    except BaseException:
+        server.stop()
+        raise
+    return LiveObjects(
+        shared=shared, body=body, field=field, viser_server=server, explorer=explorer
+    )
+
+
+def close_live_objects(live: LiveObjects) -> None:
+    """Stop the explorer's worker, then viser (which closes the proxied websockets)."""
+    try:
+        live.explorer.close()
+    finally:
+        with contextlib.redirect_stdout(io.StringIO()):
+            live.viser_server.stop()
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    """The FastAPI app of ``yanarm serve``: viewer page, websocket proxy, API and docs.
+
+    The design file is read here, so a bad file is a ``ValueError`` before anything starts;
+    the body, its clearance field, viser and the explorer are built in the lifespan.
+    """
+    settings = settings or Settings()
+    spec = design_from_settings(settings)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        live = await run_in_threadpool(build_live_objects, settings, spec)
+        app.state.live = live
+        try:
+            yield
+        finally:
+            await run_in_threadpool(close_live_objects, live)
+
+    app = FastAPI(
+        title="yanarm",
+        summary="Design explorer for the glenohumeral 3R spherical joint of an exoskeleton",
+        description="Degrees and metres in, the same JSON as the CLI's `--json` out. "
+        "Bad input is a 422 whose `detail[].loc` names the field.",
+        lifespan=lifespan,
+    )
+    install_error_handlers(app)
+    for router in ROUTERS:
+        app.include_router(router, prefix="/api")
+
+    page = viser_index_html()
+    page_gzip = gzip.compress(page, compresslevel=6)
+
+    @app.get("/", include_in_schema=False)
+    def viewer_page(request: Request) -> Response:
+        if "gzip" in request.headers.get("accept-encoding", ""):
+            return Response(page_gzip, media_type="text/html", headers={"Content-Encoding": "gzip"})
+        return Response(page, media_type="text/html")
+
+    @app.websocket("/")
+    async def viewer_socket(websocket: WebSocket) -> None:
+        port = websocket.app.state.live.viser_server.get_port()
+        await proxy_websocket(websocket, f"ws://{VISER_INTERNAL_HOST}:{port}")
+
+    return app
+
+
+def bind_socket(host: str, port: int) -> socket.socket:
+    """A listening TCP socket on ``host:port`` (port 0: a free port), or a ``ValueError``."""
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+    except socket.gaierror as exc:
+        raise ValueError(f"host: cannot resolve {host!r} ({exc.strerror})") from exc
+    family, kind, proto, _, address = infos[0]
+    sock = socket.socket(family, kind, proto)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind(address)
+        sock.listen(128)
+    except OSError as exc:
+        sock.close()
+        raise ValueError(f"port: cannot listen on {host}:{port} ({exc.strerror})") from exc
+    sock.set_inheritable(True)
+    return sock
+
+
+def _url(sock: socket.socket) -> str:
+    host, port = sock.getsockname()[:2]
+    if ":" in host:
+        host = f"[{host}]"
+    return f"http://{host}:{port}/"
+
+
+class WebServer(uvicorn.Server):
+    """uvicorn on a pre-bound socket; SIGINT/SIGTERM end it with a clean shutdown.
+
+    uvicorn's own handlers re-raise the signal after shutting down, which turns SIGTERM into
+    exit status -15 and SIGINT into a KeyboardInterrupt; here a signal only asks for the
+    graceful shutdown (lifespan shutdown stops viser), so the process can exit 0.
+
+    Args:
+        app: The ASGI app (``create_app(settings)``).
+        settings: Host and port to bind.
+        on_started: Called with the public URL once the server accepts connections.
+    """
+
+    def __init__(
+        self,
+        app: FastAPI,
+        settings: Settings,
+        on_started: Callable[[str], None] | None = None,
+    ) -> None:
+        self.socket = bind_socket(settings.host, settings.port)
+        self.url = _url(self.socket)
+        self._on_started = on_started
+        super().__init__(
+            uvicorn.Config(
+                app,
+                log_level="warning",
+                lifespan="on",
+                timeout_graceful_shutdown=GRACEFUL_SHUTDOWN_S,
+                ws_max_size=WS_MAX_BROWSER_MESSAGE_BYTES,
+                # viser disables compression too: deflating scene frames costs more than it saves
+                # on loopback (PLATFORM-NOTES sec. 2, 243 KB mesh frames).
+                ws_per_message_deflate=False,
+            )
+        )
+        self.startup_failed = False
+
+    @contextlib.contextmanager
+    def capture_signals(self) -> Iterator[None]:
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+        handled = (signal.SIGINT, signal.SIGTERM)
+        previous = {sig: signal.signal(sig, self.handle_exit) for sig in handled}
+        try:
+            yield
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+
+    async def startup(self, sockets: list[socket.socket] | None = None) -> None:
+        try:
+            await super().startup(sockets)
+        except SystemExit:
+            # The lifespan failed (already logged by uvicorn): report instead of exiting.
+            self.startup_failed = True
+            self.should_exit = True
+            return
+        if self.started and self._on_started is not None:
+            self._on_started(self.url)
+
+    def serve_forever(self) -> None:
+        """Serve in this thread until a signal or :meth:`stop`."""
+        try:
+            self.run(sockets=[self.socket])
+        finally:
+            self.socket.close()
+        if self.startup_failed:
+            raise RuntimeError("the server failed to start; see the log above")
+
+    def stop(self) -> None:
+        """Ask for the graceful shutdown (from any thread)."""
+        self.should_exit = True
+
+
+class BackgroundServer:
+    """A :class:`WebServer` in a daemon thread: for `yanarm snapshot`, tests and benchmarks.
+
+    Use as a context manager (or :meth:`start` / :meth:`stop`); ``url`` is known at once
+    because the socket is bound in the constructor.
+
+    Args:
+        settings: Host, port (0: a free one) and the app's settings.
+        app: The ASGI app to serve; default ``create_app(settings)``.
+    """
+
+    def __init__(self, settings: Settings, app: FastAPI | None = None) -> None:
+        self.app = create_app(settings) if app is None else app
+        self.server = WebServer(self.app, settings)
+        self.url = self.server.url
+        self._thread = threading.Thread(target=self._run, name="yanarm-web", daemon=True)
+        self._error: BaseException | None = None
+
+    def _run(self) -> None:
+        try:
+            self.server.serve_forever()
+        except BaseException as exc:  # noqa: BLE001 - handed to the starting thread
+            self._error = exc
+
+    @property
+    def live(self) -> LiveObjects:
+        """The viewer objects of the running app."""
+        return self.app.state.live
+
+    def start(self, timeout: float = START_TIMEOUT_S) -> BackgroundServer:
+        """Start and wait until the server accepts connections."""
+        self._thread.start()
+        deadline = time.monotonic() + timeout
+        while not self.server.started and self._thread.is_alive() and time.monotonic() < deadline:
+            time.sleep(0.02)
+        if not self.server.started:
+            self.stop()
+            raise RuntimeError(f"the web server did not start: {self._error or 'timed out'}")
+        return self
+
+    def stop(self, timeout: float = 15.0) -> None:
+        """Graceful shutdown and join."""
+        self.server.stop()
+        if self._thread.is_alive():
+            self._thread.join(timeout)
+
+    def __enter__(self) -> BackgroundServer:
+        return self.start()
+
+    def __exit__(self, *_: object) -> None:
+        self.stop()
