@@ -297,3 +297,22 @@ def default_body() -> BodyModel:
         return load_body(_ASSET, source="default")
     body = parametric_body(DEFAULT_STATURE_M)
     return BodyModel(body.parts, body.obstacle, body.upper_arm, body.content_hash, "default")
+
+
+@functools.lru_cache(maxsize=8)
+def _load_body_cached(path: str, mtime_ns: int, size: int) -> BodyModel:
+    return load_body(path)
+
+
+def body_from_path(path: str | Path | None) -> BodyModel:
+    """``default_body()`` for None, else :func:`load_body` (cached while the file is unchanged).
+
+    This is how a design's ``body`` field (``DesignSpec.body``, ``--body FILE``) becomes a body.
+    """
+    if path is None:
+        return default_body()
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"body file {p.name!r}: no such file")
+    st = p.stat()
+    return _load_body_cached(str(p.resolve()), st.st_mtime_ns, st.st_size)

@@ -71,7 +71,7 @@ class MechanismGeometry:
     tube_radius: float
 
 
-def check_intervals(intervals: ArrayLike, name: str = "intervals") -> Array:
+def check_intervals_batch(intervals: ArrayLike, name: str = "intervals") -> Array:
     """``(*b, 3, 2)`` joint intervals ``[lo, hi]`` (rad) with ``0 <= hi - lo <= 2 pi``."""
     iv = check_finite(name, intervals)
     if iv.ndim < 2 or iv.shape[-2:] != (3, 2):
@@ -216,7 +216,7 @@ def mechanism_geometry(
         draw_samples: points per drawn polyline and per side of the P3 patch.
     """
     a = float(check_alpha(alpha))
-    iv = check_intervals(intervals)
+    iv = check_intervals_batch(intervals)
     if iv.shape != (3, 2):
         raise ValueError(f"intervals: expected shape (3, 2) for one design, got {iv.shape}")
     b1, b2 = float(check_finite("beta1", beta1)), float(check_finite("beta2", beta2))

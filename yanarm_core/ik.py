@@ -12,14 +12,16 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .mechanism import mechanism_axes, mount_rotation
-from .so3 import Array, rotate_about_axis, wrap_angle
-from .subproblems import paden_kahan_1, paden_kahan_2
+from .mechanism import mount_rotation
+from .so3 import Array, wrap_angle
+from .tolerances import AXIS_DEGENERACY_TOL, REACH_TOL
 from .validation import check_alpha, check_finite, check_rotation_matrix
 
 #: t2 values where the Jacobian (w1, w2', w3') is singular, for every alpha (CONVENTIONS):
 #: det = -sin^2(alpha) cos(t2). -pi/2: w3' = w1 (gimbal lock); +pi/2: coplanar at the rim.
 SINGULAR_T2 = (-np.pi / 2.0, np.pi / 2.0)
+#: Poses solved per chunk on large batches (keeps the temporaries in cache).
+IK_CHUNK = 8192
 
 
 @dataclass(frozen=True)
@@ -41,11 +43,17 @@ class IKResult:
 
 
 def singularity_margin(theta2: ArrayLike) -> Array:
-    """Angular distance (rad) from ``t2`` to the nearest of +-pi/2 (CONVENTIONS)."""
-    t2 = np.asarray(theta2, dtype=float)
-    return np.minimum(
-        np.abs(wrap_angle(t2 - SINGULAR_T2[0])), np.abs(wrap_angle(t2 - SINGULAR_T2[1]))
-    )
+    """Angular distance (rad) from ``t2`` in (-pi, pi] to the nearest of +-pi/2 (CONVENTIONS).
+
+    For ``|t2| <= pi`` the nearest singular value has the sign of t2, so the distance is
+    ``| |t2| - pi/2 |``.
+    """
+    return np.abs(np.abs(wrap_angle(theta2)) - np.pi / 2.0)
+
+
+def _closed_interval(t: Array) -> Array:
+    """atan2 returns [-pi, pi]; the contract's interval is (-pi, pi]."""
+    return np.where(t <= -np.pi, np.pi, t)
 
 
 def solve_ik(
@@ -62,8 +70,19 @@ def solve_ik(
     ``R_S = R_JS^T R_J`` (CONVENTIONS: mounting). ``alpha``, ``beta1`` and ``beta2`` broadcast
     against the pose batch, so one call can solve a sweep over designs.
 
+    The subproblems are those of :mod:`~yanarm_core.subproblems`, specialised to the paper's
+    axes (eq. 2) and written per component for speed (tests check them against the general
+    functions). With ``c = cos(alpha)``, ``s = sin(alpha)``, ``P3 = w3 = e_x``, ``q = R_S e_x``
+    and ``k = w1 . q``, subproblem 2 (eq. 6) has ``w1 . w2 = c``, ``|w1 x w2| = s``,
+    ``w1 x w2 = (-s^2, -s c, 0)``, ``a = (k - c^2) / s^2``, ``b = c (1 - k) / s^2`` and
+    ``gamma^2 = (1 - a^2 - b^2 - 2abc) / s^2``; its subproblem-1 steps reduce to
+    ``t2 = atan2(z_z, s z_x + c z_y)`` and ``t1 = atan2(w1 . (z x q), z . q - k^2)``.
+    Subproblem 1 on ``P2 = w2`` (eq. 8) gives ``t3 = atan2(-q2_z, -q2_y)`` with
+    ``q2 = exp(-w2^ t2) exp(-w1^ t1) R_S w2``.
+
     Singular cases: ``t2 = -pi/2`` (``w3' = w1``: t1 and t3 are coupled, t1 = 0 is chosen) and
-    ``gamma = 0`` (both branches equal). Unreachable poses are flagged, never raised.
+    ``gamma = 0`` (both branches equal). Unreachable poses are flagged, never raised; their
+    angles are the closest approach (``gamma = 0``), finite.
 
     Args:
         alpha: link angle (rad) in (0, pi).
@@ -76,27 +95,85 @@ def solve_ik(
         R_J = check_rotation_matrix(R_J, "R_J")
         beta1 = check_finite("beta1", beta1)
         beta2 = check_finite("beta2", beta2)
-    R_S = np.swapaxes(mount_rotation(beta1, beta2), -1, -2) @ np.asarray(R_J, dtype=float)
-    w = mechanism_axes(alpha)
-    batch = np.broadcast_shapes(w.shape[:-2], R_S.shape[:-2])
-    w = np.broadcast_to(w, batch + (3, 3))
-    R_S = np.broadcast_to(R_S, batch + (3, 3))
-    w1, w2, w3 = w[..., 0, :], w[..., 1, :], w[..., 2, :]
-
-    # Eq. (6): P3 = w3 is fixed by exp(w3^ t3), so subproblem 2 sees q = R_S w3.
-    q3 = np.einsum("...ij,...j->...i", R_S, w3)
-    sp2 = paden_kahan_2(w1, w2, w3, q3)
-    t1, t2 = sp2.theta1, sp2.theta2  # (*batch, 2)
-
-    # Eq. (8): undo t1, t2 on R_S P2 and rotate P2 = w2 onto it about w3.
-    q2 = np.einsum("...ij,...j->...i", R_S, w2)[..., None, :]
-    q2 = rotate_about_axis(w1[..., None, :], -t1, q2)
-    q2 = rotate_about_axis(w2[..., None, :], -t2, q2)
-    t3 = paden_kahan_1(w3[..., None, :], w2[..., None, :], q2).theta
-
-    theta = wrap_angle(np.stack([t1, t2, t3], axis=-1))
+    R_J = np.asarray(R_J, dtype=float)
+    b1, b2 = np.asarray(beta1, dtype=float), np.asarray(beta2, dtype=float)
+    if b1.ndim == 0 and b2.ndim == 0 and b1 == 0.0 and b2 == 0.0:
+        R_S = R_J  # the paper's case S = J
+    else:
+        R_S = np.swapaxes(mount_rotation(b1, b2), -1, -2) @ R_J
+    a = np.asarray(alpha, dtype=float)
+    batch = np.broadcast_shapes(a.shape, R_S.shape[:-2])
+    size = int(np.prod(batch))
+    if size <= IK_CHUNK:
+        theta, reachable = _ik_closed_form(a, R_S)
+        theta = np.broadcast_to(theta, batch + (2, 3))
+        reachable = np.broadcast_to(reachable, batch)
+    else:
+        # Chunks whose temporaries stay in cache: the closed form is ~130 elementwise
+        # operations, memory-bound on large arrays.
+        a_flat = np.broadcast_to(a, batch).reshape(-1)
+        R_flat = np.broadcast_to(R_S, batch + (3, 3)).reshape(-1, 3, 3)
+        theta = np.empty((size, 2, 3))
+        reachable = np.empty(size, dtype=bool)
+        for lo in range(0, size, IK_CHUNK):
+            hi = min(lo + IK_CHUNK, size)
+            theta[lo:hi], reachable[lo:hi] = _ik_closed_form(a_flat[lo:hi], R_flat[lo:hi])
+        theta, reachable = theta.reshape(batch + (2, 3)), reachable.reshape(batch)
     return IKResult(
-        theta=theta,
-        reachable=np.asarray(sp2.reachable),
-        singularity_margin=singularity_margin(theta[..., 1]),
+        theta=np.array(theta),
+        reachable=np.array(reachable),
+        singularity_margin=np.abs(np.abs(theta[..., 1]) - np.pi / 2.0),
+    )
+
+
+def _ik_closed_form(a: Array, R_S: Array) -> tuple[Array, Array]:
+    """The closed form of :func:`solve_ik` for broadcastable ``a (*b,)`` and ``R_S (*b, 3, 3)``."""
+    c, s = np.cos(a)[..., None], np.sin(a)[..., None]  # trailing axis: the branch
+    w1 = (c * c, -s * c, -s)
+
+    # q = R_S w3 = first column of R_S; r = R_S w2 (for eq. 8).
+    qx, qy, qz = (R_S[..., i, 0][..., None] for i in range(3))
+    rx, ry, rz = (c * R_S[..., i, 0][..., None] - s * R_S[..., i, 1][..., None] for i in range(3))
+
+    s2 = s * s
+    k = w1[0] * qx + w1[1] * qy + w1[2] * qz
+    ca = (k - c * c) / s2
+    cb = c * (1.0 - k) / s2
+    gamma_sq = (1.0 - ca * ca - cb * cb - 2.0 * ca * cb * c) / s2
+    reachable = gamma_sq[..., 0] >= -REACH_TOL
+    gamma = np.sqrt(np.clip(gamma_sq, 0.0, None)) * np.array([1.0, -1.0])  # branch 0: +gamma
+
+    # z = a w1 + b w2 + gamma (w1 x w2), with w2 = (c, -s, 0) and w1 x w2 = (-s^2, -s c, 0).
+    zx = ca * w1[0] + cb * c - gamma * s2
+    zy = ca * w1[1] - cb * s - gamma * s * c
+    zz = ca * w1[2] + np.zeros_like(gamma)
+    y2, x2 = zz, s * zx + c * zy
+    t2 = np.arctan2(y2, x2)
+    # t1: rotate z onto q about w1; degenerate (t1 free, 0 chosen) when z lies on w1.
+    y1 = w1[0] * (zy * qz - zz * qy) + w1[1] * (zz * qx - zx * qz) + w1[2] * (zx * qy - zy * qx)
+    x1 = zx * qx + zy * qy + zz * qz - k * k
+    off_axis = (1.0 - k * k) > AXIS_DEGENERACY_TOL
+    y1 = np.where(off_axis, y1, 0.0)
+    x1 = np.where(off_axis, x1, 1.0)
+    t1 = np.arctan2(y1, x1)
+
+    # q2 = exp(-w2^ t2) exp(-w1^ t1) r, by Rodrigues' formula twice (Murray et al. eq. 2.14);
+    # cos and sin of t1, t2 come from the atan2 arguments, saving four trig calls.
+    n1, n2 = np.hypot(x1, y1), np.hypot(x2, y2)
+    v = _rotate(w1, x1 / n1, -y1 / n1, (rx, ry, rz))
+    v = _rotate((c, -s, 0.0 * s), x2 / n2, -y2 / n2, v)
+    t3 = np.arctan2(-v[2], -v[1])
+
+    return _closed_interval(np.stack([t1, t2, t3], axis=-1)), reachable
+
+
+def _rotate(w: tuple, ct: Array, st: Array, v: tuple) -> tuple[Array, Array, Array]:
+    """Component-wise ``exp(w^ t) v`` for a unit axis ``w``, given ``cos t`` and ``sin t``."""
+    wx, wy, wz = w
+    vx, vy, vz = v
+    dot = (wx * vx + wy * vy + wz * vz) * (1.0 - ct)
+    return (
+        vx * ct + (wy * vz - wz * vy) * st + wx * dot,
+        vy * ct + (wz * vx - wx * vz) * st + wy * dot,
+        vz * ct + (wx * vy - wy * vx) * st + wz * dot,
     )

@@ -298,6 +298,10 @@ class ClearanceField:
         return flat_d.reshape(d.shape)
 
 
+_FIELDS: dict[tuple[str, str, float, int], ClearanceField] = {}
+_MAX_FIELDS = 4
+
+
 def clearance_field(
     body: object,
     cache_dir: str | Path | None = None,
@@ -305,13 +309,24 @@ def clearance_field(
     half_extent: float = SDF_HALF_EXTENT_M,
     resolution: int = SDF_RESOLUTION,
 ) -> ClearanceField:
-    """The :class:`ClearanceField` of a ``BodyModel`` (grid from the disk cache or built)."""
+    """The :class:`ClearanceField` of a ``BodyModel`` (grid from the disk cache or built).
+
+    Fields are also kept in process (a few), keyed like the disk cache.
+    """
     mesh = body.obstacle  # type: ignore[attr-defined]
+    directory = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    key = (body.content_hash, str(directory), float(half_extent), int(resolution))  # type: ignore[attr-defined]
+    if key in _FIELDS:
+        return _FIELDS[key]
     grid, _ = cached_sdf_grid(
         mesh,
         body.content_hash,  # type: ignore[attr-defined]
-        cache_dir=cache_dir,
+        cache_dir=directory,
         half_extent=half_extent,
         resolution=resolution,
     )
-    return ClearanceField(mesh, grid)
+    field = ClearanceField(mesh, grid)
+    if len(_FIELDS) >= _MAX_FIELDS:
+        _FIELDS.pop(next(iter(_FIELDS)))
+    _FIELDS[key] = field
+    return field

@@ -22,3 +22,7 @@ AR_OP_TIE_TOL = 1e-9
 #: Smallest angular distance (rad) from t2 = +-pi/2 for a branch to belong to a
 #: singularity-free cell in the singularity-consistent mode.
 CELL_TOL = 1e-9
+
+#: JL values (m) within this of the largest count as ties in the mount search (then the
+#: smaller AR_op wins): 1 micrometre, far below the grid's accuracy.
+JL_TIE_TOL = 1e-6

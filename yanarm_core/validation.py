@@ -63,8 +63,21 @@ def check_rotation_matrix(R: ArrayLike, name: str = "rotation") -> Array:
     M = check_finite(name, R)
     if M.ndim < 2 or M.shape[-2:] != (3, 3):
         raise ValueError(f"{name}: expected a 3x3 rotation matrix, got shape {M.shape}")
-    gram_err = np.abs(np.swapaxes(M, -1, -2) @ M - np.eye(3)).max(axis=(-1, -2))
-    det = np.linalg.det(M)
+    # Column dot products and the triple product, component-wise: much faster than batched
+    # 3x3 matmuls for large pose sets.
+    cols = [M[..., :, j] for j in range(3)]
+    gram_err = np.zeros(M.shape[:-2])
+    for i in range(3):
+        for j in range(i, 3):
+            d = cols[i][..., 0] * cols[j][..., 0] + cols[i][..., 1] * cols[j][..., 1]
+            d = d + cols[i][..., 2] * cols[j][..., 2]
+            gram_err = np.maximum(gram_err, np.abs(d - (1.0 if i == j else 0.0)))
+    a, b, c = cols
+    det = (
+        a[..., 0] * (b[..., 1] * c[..., 2] - b[..., 2] * c[..., 1])
+        - a[..., 1] * (b[..., 0] * c[..., 2] - b[..., 2] * c[..., 0])
+        + a[..., 2] * (b[..., 0] * c[..., 1] - b[..., 1] * c[..., 0])
+    )
     bad = (gram_err > ROTATION_CHECK_TOL) | (np.abs(det - 1.0) > ROTATION_CHECK_TOL)
     if np.any(bad):
         idx = np.unravel_index(np.argmax(bad), bad.shape) if bad.ndim else ()

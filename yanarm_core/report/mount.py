@@ -1,0 +1,68 @@
+"""JSON report (degrees, metres) of a mount optimisation: ``yanarm mount --json`` and the API.
+
+Maps are nested lists indexed ``[i1][i2]`` (beta1 row, beta2 column); ``null`` where a mount
+is infeasible.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..body import BodyModel
+from ..mount import MountChoice, MountResult
+from .clearance import body_to_json
+
+#: Decimals kept in the maps: 1 micrometre and 1e-4 deg, far below what the grid resolves.
+JL_DECIMALS = 6
+DEG_DECIMALS = 4
+
+
+def _map(values: np.ndarray, decimals: int) -> list[list[float | None]]:
+    return [
+        [None if not math.isfinite(v) else round(float(v), decimals) for v in row]
+        for row in values.tolist()
+    ]
+
+
+def mount_choice_to_json(choice: MountChoice) -> dict[str, Any]:
+    """``{"beta1_deg", "beta2_deg", "jl_m", "ar_op_deg", "intervals_deg"}`` (+ ``jl_points_m``)."""
+    out: dict[str, Any] = {
+        "beta1_deg": round(math.degrees(choice.beta1), DEG_DECIMALS),
+        "beta2_deg": round(math.degrees(choice.beta2), DEG_DECIMALS),
+        "jl_m": round(choice.jl_m, JL_DECIMALS),
+        "ar_op_deg": round(math.degrees(choice.ar_op), DEG_DECIMALS),
+        "intervals_deg": np.degrees(choice.intervals).round(DEG_DECIMALS).tolist(),
+    }
+    if choice.clearance is not None:
+        out["jl_points_m"] = [
+            np.asarray(choice.clearance.mechanism_point_j).tolist(),
+            np.asarray(choice.clearance.body_point_j).tolist(),
+        ]
+        out["jl_link"] = choice.clearance.link
+    return out
+
+
+def mount_to_json(result: MountResult, body: BodyModel | None = None) -> dict[str, Any]:
+    """The maps, the best mount (or null) and the Pareto front of a :class:`MountResult`."""
+    out: dict[str, Any] = {
+        "alpha_deg": round(math.degrees(result.alpha), DEG_DECIMALS),
+        "mode": result.mode,
+        "spread": result.spread,
+        "range_measure": result.range_measure,
+        "mounts": int(result.jl.size),
+        "feasible_mounts": int(result.feasible.sum()),
+        "beta1_deg": np.degrees(result.beta1_grid).round(DEG_DECIMALS).tolist(),
+        "beta2_deg": np.degrees(result.beta2_grid).round(DEG_DECIMALS).tolist(),
+        "reachable": result.reachable.tolist(),
+        "feasible": result.feasible.tolist(),
+        "ar_op_deg": _map(np.degrees(result.ar_op), DEG_DECIMALS),
+        "jl_m": _map(result.jl, JL_DECIMALS),
+        "best": None if result.best is None else mount_choice_to_json(result.best),
+        "pareto": [mount_choice_to_json(c) for c in result.pareto],
+    }
+    if body is not None:
+        out["body"] = body_to_json(body)
+    return out
