@@ -180,3 +180,36 @@ def test_bad_input_names_the_parameter(kwargs, message):
     args = {"alpha": 1.0, "R_J": np.eye(3)} | kwargs
     with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
         solve_ik(args.pop("alpha"), args.pop("R_J"), **args)
+
+
+def test_closed_form_equals_the_general_subproblem_pipeline():
+    """solve_ik's specialised closed form against paper eqs. (6) and (8) with the general
+    Paden-Kahan functions on the paper's axes."""
+    from yanarm_core import paden_kahan_1, paden_kahan_2, rotate_about_axis
+
+    a = rng.uniform(0.1, np.pi - 0.1, 400)
+    th = rng.uniform(-np.pi, np.pi, (400, 3))
+    R = forward_kinematics(a, th).rotation_j
+    w = mechanism_axes(a)
+    w1, w2, w3 = w[:, 0], w[:, 1], w[:, 2]
+    sp2 = paden_kahan_2(w1, w2, w3, np.einsum("nij,nj->ni", R, w3))  # eq. (6)
+    q2 = np.einsum("nij,nj->ni", R, w2)[:, None, :]
+    q2 = rotate_about_axis(w1[:, None], -sp2.theta1, q2)
+    q2 = rotate_about_axis(w2[:, None], -sp2.theta2, q2)
+    t3 = paden_kahan_1(w3[:, None], w2[:, None], q2).theta  # eq. (8)
+    general = np.stack([sp2.theta1, sp2.theta2, t3], axis=-1)
+    ik = solve_ik(a, R)
+    np.testing.assert_array_equal(ik.reachable, sp2.reachable)
+    np.testing.assert_allclose(np.angle(np.exp(1j * (ik.theta - general))), 0.0, atol=1e-9)
+
+
+def test_chunked_large_batches_equal_small_ones(monkeypatch):
+    from yanarm_core import ik as ik_mod
+
+    a = rng.uniform(0.3, 2.8, (5, 7))
+    R = forward_kinematics(a, rng.uniform(-np.pi, np.pi, (5, 7, 3))).rotation_j
+    whole = solve_ik(a, R)
+    monkeypatch.setattr(ik_mod, "IK_CHUNK", 4)
+    chunked = solve_ik(a, R)
+    np.testing.assert_array_equal(chunked.theta, whole.theta)
+    np.testing.assert_array_equal(chunked.reachable, whole.reachable)

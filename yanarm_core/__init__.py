@@ -47,7 +47,7 @@ from .poses import (
     pose_set_to_json,
     preset_pose_set,
 )
-from .so3 import exp_so3, hat, rot_x, rot_y, rot_z, wrap_angle
+from .so3 import exp_so3, hat, rot_x, rot_y, rot_z, rotate_about_axis, wrap_angle
 from .subproblems import SP1Result, SP2Result, paden_kahan_1, paden_kahan_2
 from .sweep import AlphaSweep, alpha_grid, sweep_alpha
 
