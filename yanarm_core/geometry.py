@@ -99,7 +99,8 @@ def check_link_radii(
         )
     if not 0 <= t < r.min():
         raise ValueError(
-            f"tube_radius: expected a radius in [0, {r.min():g}) m (below the link radii), got {t:g}"
+            f"tube_radius: expected a radius in [0, {r.min():g}) m (below the link radii), "
+            f"got {t:g}"
         )
     return (float(r[0]), float(r[1])), t
 

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -216,7 +217,7 @@ def load_sdf_grid(path: Path, content_hash: str, resolution: int) -> SDFGrid | N
             if not ok:
                 return None
             return SDFGrid(values, z["origin"].astype(float), float(z["spacing"]), content_hash)
-    except (OSError, ValueError, KeyError, EOFError):
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
         return None  # missing, truncated or foreign file: rebuild it
 
 

@@ -14,6 +14,7 @@ COMMAND_MODULES = [
     "cmd_evaluate",
     "cmd_sweep",
     "cmd_coverage",
+    "cmd_mount",
 ]
 
 
