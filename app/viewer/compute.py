@@ -1,0 +1,329 @@
+"""From a design and a pose to everything the explorer shows, through the core only.
+
+Every number comes from ``yanarm_core`` (issue 4: the GUI and the API must never disagree):
+``evaluate_design`` for the IK and AR_op, ``sweep_alpha`` for the curve, ``coverage`` for the
+ADL region, ``mechanism_geometry``/``tube_mesh`` for the drawing, ``design_clearance`` for JL,
+``forward_kinematics`` for the upper arm. The readout is formatted from the same JSON reports
+(``yanarm_core.report``) the HTTP API returns. Results that only depend on part of the input
+are cached on that part, so dragging alpha does not redo the alpha sweep (it depends on the
+poses, the options and the mount only).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import viser.transforms as vtf
+from numpy.typing import NDArray
+
+from yanarm_core import report
+from yanarm_core.body import BodyModel
+from yanarm_core.clearance import design_clearance
+from yanarm_core.coverage import coverage
+from yanarm_core.design_spec import DesignSpec
+from yanarm_core.evaluate import DesignEvaluation, evaluate_design
+from yanarm_core.geometry import MechanismGeometry, mechanism_geometry, tube_mesh
+from yanarm_core.mechanism import forward_kinematics
+from yanarm_core.poses import PoseSet, gates_region
+from yanarm_core.report import evaluation_to_json, sweep_to_json
+from yanarm_core.report.clearance import clearance_to_json
+from yanarm_core.sweep import AlphaSweep, alpha_grid, sweep_alpha
+
+from .curve import Curve, curve_from_arrays
+from .readout import COVERAGE_PENDING
+from .scene import Mesh, SceneFrame
+
+FloatArray = NDArray[np.float64]
+
+#: A pose whose chosen branch passes within this of t2 = +-90 deg is drawn in red (issue 4
+#: lead's note: "near-singular (margin < 10 deg)").
+NEAR_SINGULAR_MARGIN_DEG = 10.0
+#: Alpha samples of the AR_op(alpha) curve (deg): the issue's slider range at 1 deg.
+CURVE_ALPHA_DEG = (1.0, 179.0, 1.0)
+#: Grid step of the ADL region (Gates et al. 2016) the coverage readout is measured on (deg);
+#: the CLI's ``yanarm coverage`` default, so both report the same number.
+COVERAGE_REGION_STEP_DEG = 10.0
+
+
+def rotation_to_wxyz(R: FloatArray) -> FloatArray:
+    """``(*b, 3, 3)`` rotation matrices to ``(*b, 4)`` quaternions (w, x, y, z) for viser."""
+    return np.asarray(vtf.SO3.from_matrix(np.asarray(R, dtype=float)).wxyz, dtype=float)
+
+
+def indicator_options(spec: DesignSpec) -> dict[str, str]:
+    """The AR_op options of a design as keyword arguments of the core."""
+    return {"mode": spec.mode, "spread": spec.spread, "range_measure": spec.range_measure}
+
+
+def design_options(spec: DesignSpec) -> dict[str, Any]:
+    """Mount and AR_op options of a design as keyword arguments (``evaluate_design`` etc.)."""
+    return {"beta1": spec.beta1, "beta2": spec.beta2, **indicator_options(spec)}
+
+
+def poses_key(poses: PoseSet) -> str:
+    """Content key of a pose set (cache key: pose sets are rebuilt on every design change)."""
+    return hashlib.sha1(np.ascontiguousarray(poses.rotations_j).tobytes()).hexdigest()
+
+
+@dataclass(frozen=True)
+class DesignView:
+    """What the explorer shows for one design and one manual pose.
+
+    Attributes:
+        spec: the design.
+        theta: ``(3,)`` the manual joint angles (rad) of the drawn mechanism and upper arm.
+        evaluation: the core's evaluation of the design.
+        evaluation_json, sweep_json, clearance_json: the JSON reports (the API's shapes);
+            clearance is None when the design is infeasible (no intervals) or has no body.
+        curve: AR_op(alpha) for the chart.
+        geometry: the drawn mechanism.
+        frame: the scene content.
+        timings_ms: wall time per step of this computation (ms).
+    """
+
+    spec: DesignSpec
+    theta: FloatArray
+    evaluation: DesignEvaluation
+    evaluation_json: dict[str, Any]
+    sweep_json: dict[str, Any]
+    clearance_json: dict[str, Any] | None
+    curve: Curve
+    geometry: MechanismGeometry
+    frame: SceneFrame
+    timings_ms: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def intervals(self) -> FloatArray | None:
+        """``(3, 2)`` joint intervals (rad) of the best combination, or None."""
+        best = self.evaluation.best
+        return None if best is None else np.asarray(best.intervals, dtype=float)
+
+
+class DesignComputer:
+    """Computes :class:`DesignView` values, caching each step on the inputs it depends on.
+
+    Args:
+        body: the body JL is measured to (named in the clearance report), or None.
+        field: the body's ``ClearanceField`` (None: no JL).
+        coverage_targets: poses the coverage readout is measured on (default: the ADL
+            region of Gates et al. 2016 on a 10 deg grid).
+    Not thread-safe: one worker thread owns it.
+    """
+
+    def __init__(
+        self,
+        body: BodyModel | None,
+        field: Any | None,
+        coverage_targets: PoseSet | None = None,
+    ) -> None:
+        self.body = body
+        self.field = field
+        self.coverage_targets = coverage_targets or gates_region(
+            math.radians(COVERAGE_REGION_STEP_DEG)
+        )
+        lo, hi, step = (math.radians(v) for v in CURVE_ALPHA_DEG)
+        self.curve_alphas = alpha_grid(lo, hi, step)
+        self._cache: dict[str, tuple[Any, Any]] = {}
+
+    def _cached(self, name: str, key: Any, make):
+        hit = self._cache.get(name)
+        if hit is not None and hit[0] == key:
+            return hit[1]
+        value = make()
+        self._cache[name] = (key, value)
+        return value
+
+    def sweep(self, spec: DesignSpec) -> AlphaSweep:
+        """The alpha sweep of the design's poses, options and mount (alpha not involved)."""
+        key = (
+            poses_key(spec.poses),
+            spec.mode,
+            spec.spread,
+            spec.range_measure,
+            spec.beta1,
+            spec.beta2,
+        )
+        return self._cached(
+            "sweep",
+            key,
+            lambda: sweep_alpha(spec.poses, self.curve_alphas, **design_options(spec)),
+        )
+
+    def compute(self, spec: DesignSpec, theta: FloatArray) -> DesignView:
+        """Everything shown for ``spec`` with the mechanism drawn at ``theta (3,)`` (rad)."""
+        t = {}
+        clock = time.perf_counter()
+
+        def lap(name: str) -> None:
+            nonlocal clock
+            now = time.perf_counter()
+            t[name] = (now - clock) * 1e3
+            clock = now
+
+        theta = np.asarray(theta, dtype=float).reshape(3)
+        pkey = poses_key(spec.poses)
+        design_key = (
+            pkey,
+            spec.alpha,
+            spec.beta1,
+            spec.beta2,
+            spec.mode,
+            spec.spread,
+            spec.range_measure,
+        )
+        evaluation = self._cached(
+            "evaluation",
+            design_key,
+            lambda: evaluate_design(spec.alpha, spec.poses, **design_options(spec)),
+        )
+        evaluation_json = self._cached(
+            "evaluation_json",
+            design_key,
+            lambda: evaluation_to_json(
+                evaluation,
+                alpha=spec.alpha,
+                beta1=spec.beta1,
+                beta2=spec.beta2,
+                poses=spec.poses,
+            ),
+        )
+        lap("evaluate")
+        sweep = self.sweep(spec)
+        sweep_json = self._cached(
+            "sweep_json",
+            id(sweep),
+            lambda: sweep_to_json(sweep, **indicator_options(spec)),
+        )
+        curve = curve_from_sweep_json(sweep_json)
+        lap("sweep")
+
+        best = evaluation.best
+        intervals = None if best is None else np.asarray(best.intervals, dtype=float)
+        iv_key = None if intervals is None else intervals.tobytes()
+        mount_key = (spec.alpha, spec.beta1, spec.beta2, iv_key)
+
+        # An infeasible design has no intervals: draw the mechanism at theta only.
+        draw_iv = intervals if intervals is not None else np.stack([theta, theta], axis=-1)
+        geometry = mechanism_geometry(
+            spec.alpha, draw_iv, beta1=spec.beta1, beta2=spec.beta2, theta=theta
+        )
+        link1 = tube_mesh(geometry.link1_j, geometry.tube_radius)
+        link2 = tube_mesh(geometry.link2_j, geometry.tube_radius)
+        lap("geometry")
+
+        clearance_json = None
+        jl_pair = None
+        jl_text = ""
+        if self.body is not None and self.field is not None and intervals is not None:
+            clearance = self._cached(
+                "clearance",
+                mount_key,
+                lambda: design_clearance(
+                    spec.alpha, intervals, beta1=spec.beta1, beta2=spec.beta2, field=self.field
+                ),
+            )
+            clearance_json = self._cached(
+                "clearance_json", mount_key, lambda: clearance_to_json(clearance, self.body)
+            )
+            jl_pair = np.asarray(clearance_json["jl_points_m"], dtype=float)
+            jl_text = jl_label_text(clearance_json)
+        lap("clearance")
+
+        fk = forward_kinematics(spec.alpha, theta, beta1=spec.beta1, beta2=spec.beta2)
+        frame = SceneFrame(
+            axes_j=geometry.axes_j,
+            link_radius_m=max(geometry.link_radii),
+            link1_j=geometry.link1_j,
+            link2_j=geometry.link2_j,
+            link1_mesh=Mesh(*link1),
+            link2_mesh=Mesh(*link2),
+            arm_wxyz=rotation_to_wxyz(fk.rotation_j),
+            ghost_wxyzs=rotation_to_wxyz(spec.poses.rotations_j),
+            ghost_bad=ghost_bad_from_json(evaluation_json),
+            p2_arc_j=None if intervals is None else geometry.p2_arc_j,
+            p3_patch=None
+            if intervals is None
+            else Mesh(geometry.p3_patch_vertices_j, geometry.p3_patch_faces),
+            jl_pair_j=jl_pair,
+            jl_text=jl_text,
+        )
+        lap("frame")
+        return DesignView(
+            spec=spec,
+            theta=theta,
+            evaluation=evaluation,
+            evaluation_json=evaluation_json,
+            sweep_json=sweep_json,
+            clearance_json=clearance_json,
+            curve=curve,
+            geometry=geometry,
+            frame=frame,
+            timings_ms=t,
+        )
+
+    def coverage_json(
+        self, spec: DesignSpec, intervals: FloatArray | None, *, compute: bool = True
+    ) -> dict[str, Any] | str | None:
+        """``coverage_to_json`` of the ADL region with the design's intervals, or None.
+
+        Kept out of :meth:`compute`: the region's IK (about 3,000 poses, ~10 ms) would double
+        the slider-to-scene time, so the explorer shows the scene first and this after.
+        With ``compute=False`` a value not cached yet is ``readout.COVERAGE_PENDING``.
+        """
+        if intervals is None:
+            return None
+        key = (spec.alpha, spec.beta1, spec.beta2, np.asarray(intervals).tobytes())
+        if not compute:
+            hit = self._cache.get("coverage")
+            return hit[1] if hit is not None and hit[0] == key else COVERAGE_PENDING
+        return self._cached(
+            "coverage",
+            key,
+            lambda: report.coverage_to_json(
+                coverage(
+                    spec.alpha, self.coverage_targets, intervals, beta1=spec.beta1, beta2=spec.beta2
+                ),
+                targets=self.coverage_targets,
+                intervals=intervals,
+            ),
+        )
+
+
+def curve_from_sweep_json(sweep_json: dict[str, Any]) -> Curve:
+    """The chart's curve from a ``sweep_to_json`` report (null AR_op = infeasible alpha)."""
+    ar = sweep_json["ar_op_deg"]
+    feasible = np.array([v is not None for v in ar], dtype=bool)
+    values = np.array([0.0 if v is None else v for v in ar], dtype=float)
+    best = sweep_json["best"]
+    return curve_from_arrays(
+        np.asarray(sweep_json["alpha_deg"], dtype=float),
+        values,
+        feasible,
+        None if best is None else best["alpha_deg"],
+    )
+
+
+def ghost_bad_from_json(evaluation_json: dict[str, Any]) -> NDArray[np.bool_]:
+    """Per target pose: unreachable, or its branch within NEAR_SINGULAR_MARGIN_DEG of t2 = +-90.
+
+    The branch is the one the best combination chose; without a feasible combination the
+    safer of the two branches (largest margin) is judged.
+    """
+    ik = evaluation_json["ik"]
+    best = evaluation_json["best"]
+    bad = np.zeros(len(ik), dtype=bool)
+    for k, pose in enumerate(ik):
+        margins = pose["singularity_margin_deg"]
+        margin = margins[best["branches"][k]] if best is not None else max(margins)
+        bad[k] = (not pose["reachable"]) or margin < NEAR_SINGULAR_MARGIN_DEG
+    return bad
+
+
+def jl_label_text(clearance_json: dict[str, Any]) -> str:
+    """``"JL 23.4 mm"`` from a clearance report (metres in, millimetres shown)."""
+    return f"JL {clearance_json['jl_m'] * 1e3:.1f} mm"

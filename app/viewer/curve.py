@@ -1,0 +1,108 @@
+"""The AR_op(alpha) curve: chart data for the GUI and a PNG for the export.
+
+The explorer plots the core's alpha sweep (paper sec. 3: AR_op over the link angle, with its
+minimum at the best alpha) and marks the current alpha. Values are taken from the sweep's JSON
+report (degrees), the same numbers ``POST /api/sweep`` returns.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+
+import matplotlib
+
+matplotlib.use("Agg")  # headless: the server has no display
+
+import matplotlib.pyplot as plt  # noqa: E402 - after selecting the backend
+import numpy as np  # noqa: E402
+from numpy.typing import NDArray  # noqa: E402
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Curve:
+    """AR_op over alpha, in degrees.
+
+    Attributes:
+        alpha_deg: ``(M,)`` increasing link angles.
+        ar_op_deg: ``(M,)`` AR_op; NaN where no branch combination is feasible.
+        best_alpha_deg: the alpha of the smallest AR_op, or None if none is feasible.
+    """
+
+    alpha_deg: FloatArray
+    ar_op_deg: FloatArray
+    best_alpha_deg: float | None
+
+
+def curve_from_arrays(
+    alpha_deg: FloatArray, ar_op_deg: FloatArray, feasible: NDArray[np.bool_], best_alpha_deg
+) -> Curve:
+    """Build a :class:`Curve`, blanking the infeasible samples (the core reports them as 0)."""
+    a = np.asarray(alpha_deg, dtype=float)
+    y = np.where(np.asarray(feasible, dtype=bool), np.asarray(ar_op_deg, dtype=float), np.nan)
+    best = None if best_alpha_deg is None else float(best_alpha_deg)
+    return Curve(alpha_deg=a, ar_op_deg=y, best_alpha_deg=best)
+
+
+def marker_index(curve: Curve, current_alpha_deg: float) -> int:
+    """Index of the sample nearest to the current alpha."""
+    return int(np.argmin(np.abs(curve.alpha_deg - float(current_alpha_deg))))
+
+
+def uplot_data(curve: Curve, current_alpha_deg: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``(alpha, AR_op, marker)`` for ``gui.add_uplot``, feasible samples only.
+
+    uPlot takes null, not NaN, as a gap, and a NaN in a series that sets the y range blanks
+    the whole chart; so infeasible alphas are left out of the x data (a gap in feasibility is
+    bridged by a straight segment), and the marker series (AR_op at the sample nearest the
+    current alpha, NaN elsewhere) is excluded from auto-ranging (``curve_series``).
+    With no feasible alpha at all, a flat zero line at the slider's ends is shown.
+    """
+    ok = np.isfinite(curve.ar_op_deg)
+    if not ok.any():
+        x = np.array([curve.alpha_deg[0], curve.alpha_deg[-1]])
+        return x, np.zeros(2), np.full(2, np.nan)
+    x, y = curve.alpha_deg[ok], curve.ar_op_deg[ok]
+    marker = np.full_like(y, np.nan)
+    k = int(np.argmin(np.abs(x - float(current_alpha_deg))))
+    marker[k] = y[k]
+    return x, y, marker
+
+
+def curve_png(
+    curve: Curve, current_alpha_deg: float, *, title: str = "AR_op(alpha)", dpi: int = 120
+) -> bytes:
+    """PNG (bytes) of the curve with the current alpha and the best alpha marked."""
+    fig, ax = plt.subplots(figsize=(6.0, 3.6), dpi=dpi)
+    try:
+        ax.plot(curve.alpha_deg, curve.ar_op_deg, color="#1f77b4", lw=1.8, label="AR_op")
+        k = marker_index(curve, current_alpha_deg)
+        ax.axvline(float(current_alpha_deg), color="#d62728", lw=1.2, ls="--")
+        if np.isfinite(curve.ar_op_deg[k]):
+            ax.plot(
+                [curve.alpha_deg[k]],
+                [curve.ar_op_deg[k]],
+                "o",
+                color="#d62728",
+                label=f"current alpha {float(current_alpha_deg):.1f} deg",
+            )
+        if curve.best_alpha_deg is not None:
+            ax.axvline(
+                curve.best_alpha_deg,
+                color="#2ca02c",
+                lw=1.0,
+                label=f"best alpha {curve.best_alpha_deg:.1f} deg",
+            )
+        ax.set_xlabel("alpha (deg)")
+        ax.set_ylabel("AR_op (deg)")
+        ax.set_title(title)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+        fig.tight_layout()
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png")
+        return buf.getvalue()
+    finally:
+        plt.close(fig)

@@ -1,0 +1,457 @@
+"""The explorer: wires the GUI and the scene of a viser server to the shared design.
+
+Issue 4, items 2-4. Data flow:
+
+1. A GUI callback (viser runs them in a thread pool, PLATFORM-NOTES sec. 2) reads the
+   *current* value of its handle, so callbacks that overlap or arrive out of order still
+   write the newest value, and calls ``SharedDesign.update``. ``PUT /api/design`` calls the
+   same method.
+2. The explorer's subscriber copies the new design into the GUI handles (so an API change
+   moves every slider) and signals the worker. Assigning ``handle.value`` on the server fires
+   ``on_update`` synchronously in the same thread with ``event.client=None``; a thread-local
+   flag marks those echoes and the callbacks ignore them, so there is no feedback loop.
+3. One :class:`~app.viewer.worker.LatestValueWorker` thread recomputes the newest design
+   and pose only (latest value wins), updates the scene in place and the readout, then the
+   slower ADL coverage unless newer work is waiting.
+
+The GUI and the scene are server-wide (``server.gui``/``server.scene``): every browser shows
+the same design, and viser replays the current state to a browser that (re)connects.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import numpy as np
+import viser
+
+from yanarm_core.body import BodyModel
+from yanarm_core.design_spec import DesignSpec, design_spec_to_json
+from yanarm_core.indicator import MODES, RANGE_MEASURES, SPREADS
+from yanarm_core.mechanism import forward_kinematics
+from yanarm_core.mount import DEFAULT_BETA_RANGE_DEG, beta_grid, optimise_mount
+from yanarm_core.poses import PRESETS, pose_set_from_bytes
+from yanarm_core.report.mount import mount_to_json
+from yanarm_core.sweep import alpha_grid, sweep_alpha
+
+from . import curve as curve_mod
+from .compute import DesignComputer, DesignView, design_options, indicator_options
+from .controls import FILE_POSE_SET, Controls, build_controls
+from .export import ZIP_FILE, export_files, zip_bytes
+from .mount_map import blank_map, jl_map_image
+from .readout import COVERAGE_PENDING, readout_markdown
+from .scene import ExplorerScene, Mesh
+from .state import SharedDesign
+from .worker import LatestValueWorker
+
+#: "optimise alpha" refines the curve's best alpha on this finer grid (deg): +-1 sample.
+REFINE_ALPHA_STEP_DEG = 0.01
+#: First camera: in front of and to the right of the person, looking at the right shoulder.
+CAMERA_POSITION_M = (-0.62, -0.78, 0.28)
+CAMERA_LOOK_AT_M = (0.06, 0.0, -0.08)
+#: Slider values closer than this (deg) to the design count as equal (radian round trips).
+VALUE_TOL_DEG = 1e-9
+
+
+def mesh_of(trimesh_mesh: Any) -> Mesh:
+    """A trimesh as the scene's plain :class:`Mesh`."""
+    return Mesh(
+        np.asarray(trimesh_mesh.vertices, dtype=float), np.asarray(trimesh_mesh.faces, np.int64)
+    )
+
+
+def pose_options(names: tuple[str, ...]) -> tuple[str, ...]:
+    """Entries of the pose picker: ``"1. flexion 180"``, ... (unique even for equal names)."""
+    return tuple(f"{k + 1}. {name}" for k, name in enumerate(names))
+
+
+class Explorer:
+    """The design explorer on ``server``, following ``shared``.
+
+    Args:
+        server: A running viser server (its GUI and scene are used server-wide).
+        shared: The shared design all clients and the HTTP API see.
+        body: The body drawn (translucent) and measured against (JL).
+        field: The body's clearance field (``clearance_field(body)``).
+    """
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        shared: SharedDesign,
+        body: BodyModel | None,
+        field: Any | None,
+    ) -> None:
+        self.server = server
+        self.shared = shared
+        self.body = body
+        self._local = threading.local()
+        self._theta_lock = threading.Lock()
+        self._theta = np.zeros(3)
+        self._events: list[float] = []
+        #: Slider-event-to-scene-flushed latencies (ms) of recent renders, for the benchmark.
+        self.latencies_ms: deque[float] = deque(maxlen=10_000)
+        self.latest: DesignView | None = None
+        self.last_mount_json: dict[str, Any] | None = None
+        self.last_export: dict[str, bytes] | None = None
+        self._mount_thread: threading.Thread | None = None
+        self._closed = False
+
+        self._body_mesh = None if body is None else mesh_of(body.obstacle)
+        self._arm_mesh = None if body is None else mesh_of(body.upper_arm)
+        self._computer = DesignComputer(body, field)
+        server.initial_camera.position = CAMERA_POSITION_M
+        server.initial_camera.look_at = CAMERA_LOOK_AT_M
+        server.initial_camera.up = (0.0, 0.0, 1.0)
+        self.scene = ExplorerScene(server, self._body_mesh, self._arm_mesh)
+        empty = np.zeros(2)
+        self.controls: Controls = build_controls(
+            server,
+            presets=PRESETS,
+            modes=MODES,
+            spreads=SPREADS,
+            range_measures=RANGE_MEASURES,
+            curve_data=(np.array([1.0, 179.0]), empty, empty),
+            blank_map=blank_map(),
+        )
+        # Hidden until the first computation: browser tests and `yanarm snapshot` wait for
+        # the text "AR_op", which then only appears once the readout is real.
+        self.controls.curve.visible = False
+        self._wire()
+        self._worker: LatestValueWorker[float] = LatestValueWorker(self._render)
+        self._unsubscribe = shared.subscribe(self._on_design)
+        self._on_design(shared.get())
+
+    # ------------------------------------------------------------------ public
+
+    @property
+    def theta(self) -> np.ndarray:
+        """The manual joint angles (rad) the mechanism and the upper arm are drawn at."""
+        with self._theta_lock:
+            return self._theta.copy()
+
+    def set_theta(self, theta: Any) -> None:
+        """Pose the mechanism at ``theta (3,)`` (rad), moving the t1..t3 sliders too."""
+        t = np.asarray(theta, dtype=float).reshape(3)
+        with self._theta_lock:
+            self._theta = t
+        with self._echo():
+            for handle, value in zip(self.controls.theta, np.degrees(t), strict=True):
+                _assign(handle, float(value))
+        self._request()
+
+    def wait_idle(self, timeout: float | None = 10.0) -> bool:
+        """Block until the worker has shown the newest design (tests, benchmark)."""
+        return self._worker.wait_idle(timeout)
+
+    def close(self) -> None:
+        """Stop following the shared design and stop the worker thread."""
+        self._closed = True
+        self._unsubscribe()
+        self._worker.close()
+        if self._mount_thread is not None:
+            self._mount_thread.join(timeout=5.0)
+
+    # ------------------------------------------------------------------ GUI -> design
+
+    @contextlib.contextmanager
+    def _echo(self) -> Iterator[None]:
+        """Mark handle assignments made by the explorer itself (their on_update is an echo)."""
+        previous = getattr(self._local, "echo", False)
+        self._local.echo = True
+        try:
+            yield
+        finally:
+            self._local.echo = previous
+
+    def _is_echo(self) -> bool:
+        return bool(getattr(self._local, "echo", False))
+
+    def _wire(self) -> None:
+        c = self.controls
+
+        def field_setter(handle: viser.GuiInputHandle, key: str) -> None:
+            def on_update(event: viser.GuiEvent) -> None:
+                if self._is_echo():
+                    return
+                # Read the handle now, not the event's value: overlapping callbacks then all
+                # write the newest value.
+                self._update_from_gui({key: handle.value}, event.client)
+
+            handle.on_update(on_update)
+
+        field_setter(c.alpha, "alpha_deg")
+        field_setter(c.beta1, "beta1_deg")
+        field_setter(c.beta2, "beta2_deg")
+        field_setter(c.axial, "axial_deg")
+        field_setter(c.mode, "mode")
+        field_setter(c.spread, "spread")
+        field_setter(c.range_measure, "range_measure")
+
+        @c.pose_set.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if self._is_echo():
+                return
+            value = c.pose_set.value
+            if value == FILE_POSE_SET:
+                if self.shared.get().preset is not None:
+                    self._notify(event.client, "No pose file", "Upload a pose file first.")
+                    self._show_design(self.shared.get())
+                return
+            self._update_from_gui({"preset": value}, event.client)
+
+        @c.upload.on_upload
+        def _(event: viser.GuiEvent) -> None:
+            uploaded = c.upload.value
+            self._guarded(
+                event.client,
+                lambda: self.shared.update(
+                    self.shared.get().replace(
+                        poses=pose_set_from_bytes(uploaded.content, uploaded.name)
+                    )
+                ),
+            )
+
+        for handle in c.theta:
+
+            @handle.on_update
+            def _(event: viser.GuiEvent) -> None:
+                if self._is_echo():
+                    return
+                with self._theta_lock:
+                    self._theta = np.radians([h.value for h in c.theta])
+                self._request()
+
+        def button(handle: viser.GuiButtonHandle, action: Callable[[Any], object]) -> None:
+            handle.on_click(lambda event: self._guarded(event.client, lambda: action(event)))
+
+        button(c.go_to_pose, lambda _: self._go_to_picked_pose())
+        button(c.optimise_alpha, lambda _: self.optimise_alpha())
+        button(c.optimise_mount, lambda _: self.start_optimise_mount())
+        button(c.apply_mount, lambda _: self.apply_best_mount())
+        button(c.export, lambda event: self.export(event.client))
+
+    def _update_from_gui(self, changes: dict[str, Any], client: viser.ClientHandle | None):
+        def apply() -> None:
+            self._local.from_gui = True
+            try:
+                self.shared.update(changes)
+            finally:
+                self._local.from_gui = False
+
+        self._guarded(client, apply, revert=True)
+
+    def _guarded(
+        self, client: viser.ClientHandle | None, action: Callable[[], object], revert=False
+    ) -> None:
+        """Run a user action; a ``ValueError`` (bad input) becomes a message, never a crash."""
+        try:
+            action()
+        except ValueError as exc:
+            self.controls.status.content = f"**Not applied:** {exc}"
+            self._notify(client, "Not applied", str(exc))
+            if revert:
+                self._show_design(self.shared.get())
+
+    def _notify(self, client: viser.ClientHandle | None, title: str, body: str) -> None:
+        if client is not None:
+            client.add_notification(title, body, color="red", auto_close_seconds=8.0)
+
+    # ------------------------------------------------------------------ design -> GUI
+
+    def _on_design(self, spec: DesignSpec) -> None:
+        """Subscriber of the shared design (runs in the updating thread, under its lock)."""
+        if not getattr(self._local, "from_gui", False):
+            self._show_design(spec)
+        self.controls.status.content = ""
+        self._request()
+
+    def _show_design(self, spec: DesignSpec) -> None:
+        """Copy ``spec`` into the design inputs (echoes are ignored by the callbacks)."""
+        c = self.controls
+        js = design_spec_to_json(spec)
+        with self._echo():
+            _assign(c.alpha, js["alpha_deg"])
+            _assign(c.beta1, js["beta1_deg"])
+            _assign(c.beta2, js["beta2_deg"])
+            _assign(c.axial, js["axial_deg"])
+            c.pose_set.value = js["preset"] if js["preset"] is not None else FILE_POSE_SET
+            c.mode.value = js["mode"]
+            c.spread.value = js["spread"]
+            c.range_measure.value = js["range_measure"]
+
+    def _request(self) -> None:
+        if self._closed:
+            return
+        with self._theta_lock:
+            self._events.append(time.perf_counter())
+        self._worker.submit(time.perf_counter())
+
+    # ------------------------------------------------------------------ worker
+
+    def _render(self, _submitted: float) -> None:
+        """Worker thread: compute the newest design and pose, update scene and readout."""
+        spec = self.shared.get()
+        with self._theta_lock:
+            theta = self._theta.copy()
+            events, self._events = self._events, []
+        view = self._computer.compute(spec, theta)
+        c = self.controls
+        self.scene.update(view.frame)
+        cached = self._computer.coverage_json(spec, view.intervals, compute=False)
+        with self.server.atomic():
+            c.readout.content = readout_markdown(
+                view.evaluation_json,
+                coverage_json=cached,
+                clearance_json=view.clearance_json,
+            )
+            c.curve.data = curve_mod.uplot_data(view.curve, math.degrees(spec.alpha))
+            c.curve.visible = True
+            options = pose_options(spec.poses.names)
+            if tuple(c.pick_pose.options) != options:
+                with self._echo():
+                    c.pick_pose.options = options
+        self.server.flush()
+        done = time.perf_counter()
+        self.latencies_ms.extend((done - t) * 1e3 for t in events)
+        self.latest = view
+        if cached != COVERAGE_PENDING or self._worker.has_pending():
+            return  # coverage known, or newer work first (it would be stale at once)
+        coverage_json = self._computer.coverage_json(spec, view.intervals)
+        c.readout.content = readout_markdown(
+            view.evaluation_json, coverage_json=coverage_json, clearance_json=view.clearance_json
+        )
+
+    # ------------------------------------------------------------------ actions
+
+    def _go_to_picked_pose(self) -> None:
+        c = self.controls
+        view = self.latest or self._computer.compute(self.shared.get(), self.theta)
+        options = pose_options(view.spec.poses.names)
+        if c.pick_pose.value not in options:
+            raise ValueError(f"target pose: expected one of {', '.join(options)}")
+        k = options.index(c.pick_pose.value)
+        b = int(c.pick_branch.value)
+        self.set_theta(np.asarray(view.evaluation.ik.theta)[k, b])
+
+    def optimise_alpha(self) -> float:
+        """Jump to the alpha of the smallest AR_op: the curve's best sample refined on a
+        ``REFINE_ALPHA_STEP_DEG`` grid around it. Returns the new alpha (deg)."""
+        spec = self.shared.get()
+        sweep = self._computer.sweep(spec)
+        if sweep.best_index is None:
+            raise ValueError(
+                "optimise alpha: no alpha reaches every target pose with this mount and mode"
+            )
+        step = float(sweep.alphas[1] - sweep.alphas[0]) if len(sweep.alphas) > 1 else 0.0
+        centre = float(sweep.alphas[sweep.best_index])
+        lo = max(centre - step, float(sweep.alphas[0]))
+        hi = min(centre + step, float(sweep.alphas[-1]))
+        fine = sweep_alpha(
+            spec.poses,
+            alpha_grid(lo, hi, math.radians(REFINE_ALPHA_STEP_DEG)),
+            **design_options(spec),
+        )
+        best = centre if fine.best_index is None else float(fine.alphas[fine.best_index])
+        alpha_deg = round(math.degrees(best), 6)
+        self.shared.update({"alpha_deg": alpha_deg})
+        return alpha_deg
+
+    def start_optimise_mount(self) -> threading.Thread:
+        """Run the mount search on a background thread (progress bar, then the JL map)."""
+        if self._mount_thread is not None and self._mount_thread.is_alive():
+            raise ValueError("optimise mount: a search is already running")
+        if self._computer.field is None or self.body is None:
+            raise ValueError("optimise mount: no body loaded to measure JL against")
+        spec = self.shared.get()
+        self._mount_thread = threading.Thread(
+            target=self._optimise_mount, args=(spec,), name="yanarm-mount", daemon=True
+        )
+        self._mount_thread.start()
+        return self._mount_thread
+
+    def _optimise_mount(self, spec: DesignSpec) -> None:
+        c = self.controls
+        c.optimise_mount.disabled = True
+        c.apply_mount.disabled = True
+        c.mount_progress.value = 0.0
+        c.mount_progress.animated = True
+        lo, hi, step = (math.radians(v) for v in DEFAULT_BETA_RANGE_DEG)
+        grid = beta_grid(lo, hi, step)
+        try:
+            result = optimise_mount(
+                spec.alpha,
+                spec.poses,
+                beta1_grid=grid,
+                beta2_grid=grid,
+                field=self._computer.field,
+                **indicator_options(spec),
+                progress=lambda done, total: setattr(c.mount_progress, "value", 100 * done / total),
+            )
+            mount_json = mount_to_json(result, self.body)
+            self.last_mount_json = mount_json
+            c.mount_map.image = jl_map_image(mount_json)
+            c.mount_readout.content = mount_readout(mount_json)
+            c.apply_mount.disabled = mount_json["best"] is None
+        except ValueError as exc:
+            c.mount_readout.content = f"**Not run:** {exc}"
+        finally:
+            c.mount_progress.value = 100.0
+            c.mount_progress.animated = False
+            c.optimise_mount.disabled = False
+
+    def apply_best_mount(self) -> DesignSpec:
+        """Set the design's mount to the best mount of the last search."""
+        best = None if self.last_mount_json is None else self.last_mount_json["best"]
+        if best is None:
+            raise ValueError("apply best mount: run optimise mount first (no feasible mount yet)")
+        return self.shared.update({"beta1_deg": best["beta1_deg"], "beta2_deg": best["beta2_deg"]})
+
+    def export(self, client: viser.ClientHandle | None) -> dict[str, bytes]:
+        """The export files of the current view; sent to ``client`` as one zip download."""
+        self.wait_idle()
+        view = self.latest
+        if view is None:
+            raise ValueError("export: nothing computed yet")
+        R = forward_kinematics(
+            view.spec.alpha, view.theta, beta1=view.spec.beta1, beta2=view.spec.beta2
+        ).rotation_j
+        files = export_files(
+            view.spec,
+            view.sweep_json,
+            view.curve,
+            view.frame,
+            body_mesh=self._body_mesh,
+            upper_arm_mesh=self._arm_mesh,
+            arm_rotation_j=R,
+        )
+        self.last_export = files
+        if client is not None:
+            client.send_file_download(ZIP_FILE, zip_bytes(files))
+        return files
+
+
+def mount_readout(mount_json: dict[str, Any]) -> str:
+    """Markdown summary of a ``mount_to_json`` report."""
+    best = mount_json["best"]
+    head = f"{mount_json['feasible_mounts']} of {mount_json['mounts']} mounts feasible."
+    if best is None:
+        return head + " No feasible mount."
+    return (
+        f"{head}\n\n| best mount | value |\n|---|---|\n"
+        f"| beta1, beta2 | {best['beta1_deg']:.1f}, {best['beta2_deg']:.1f} deg |\n"
+        f"| JL | {best['jl_m'] * 1e3:.1f} mm |\n"
+        f"| AR_op | {best['ar_op_deg']:.2f} deg |"
+    )
+
+
+def _assign(handle: viser.GuiInputHandle, value: float) -> None:
+    """Set a numeric handle unless it already shows ``value`` (radian round-trip noise)."""
+    if abs(float(handle.value) - value) > VALUE_TOL_DEG:
+        handle.value = value
