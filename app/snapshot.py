@@ -9,13 +9,14 @@ the screenshot once two consecutive frames agree (the client fades the scene in)
 from __future__ import annotations
 
 import io
+import re
 import shutil
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from playwright.sync_api import Browser, Page, Playwright
+    from playwright.sync_api import Browser, Locator, Page, Playwright
 
     from .settings import Settings
 
@@ -32,8 +33,9 @@ CHROMIUM_ARGS = (
 #: URL parameters of the viser client: a fixed device-pixel ratio (viser otherwise lowers it
 #: while the software renderer is slow, so frames would differ) and no logo over the scene.
 VIEWER_QUERY = "?fixedDpr=1&hideViserLogo"
-#: Text of the readout that shows the design has been computed and sent (viewer README).
-READY_TEXT = "AR_op"
+#: The readout's first cell (viewer README: ``| AR_op | 432.84 deg |``): once it is on the
+#: page the design has been computed and sent.
+READY_CELL = re.compile(r"^\s*AR_op\s*$")
 #: Screenshot sizes accepted (pixels).
 MIN_SIZE_PX, MAX_SIZE_PX = 64, 4096
 #: How long to wait for the page (seconds).
@@ -73,8 +75,18 @@ def open_viewer(page: Page, base_url: str, timeout_s: float = PAGE_TIMEOUT_S) ->
     """Load the viewer and wait until it is connected and shows the readout."""
     page.goto(viewer_url(base_url), timeout=timeout_s * 1000)
     page.wait_for_selector("canvas", timeout=timeout_s * 1000)
-    page.get_by_text(READY_TEXT).first.wait_for(timeout=timeout_s * 1000)
+    readout_cell(page).wait_for(state="attached", timeout=timeout_s * 1000)
     dismiss_notifications(page)
+
+
+def readout_cell(page: Page) -> Locator:
+    """The readout's ``AR_op`` label cell (its next cell holds the value)."""
+    return page.locator("td").filter(has_text=READY_CELL).first
+
+
+def readout_ar_op(page: Page) -> str:
+    """The AR_op value as the page shows it, e.g. ``"432.84 deg"`` or ``"infeasible"``."""
+    return readout_cell(page).evaluate("cell => cell.nextElementSibling.textContent").strip()
 
 
 def dismiss_notifications(page: Page) -> None:

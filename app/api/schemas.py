@@ -12,23 +12,20 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from yanarm_core.design_spec import BETA_LIMIT, DEFAULT_ALPHA_DEG, DEFAULT_PRESET, DESIGN_KEYS
 from yanarm_core.indicator import MODES, RANGE_MEASURES, SPREADS
 from yanarm_core.mechanism import DEFAULT_UPPER_ARM_LENGTH_M
+from yanarm_core.mount import DEFAULT_BETA_RANGE_DEG
 from yanarm_core.poses import MAX_POSES, PRESETS, REGIONS
 from yanarm_core.sweep import MAX_SWEEP_SAMPLES
 
-#: Largest (beta1 x beta2) grid of one ``POST /api/mount`` (issue 4, item 5).
-MAX_MOUNTS = 100_000
-#: Largest grid step count per mount axis: 1 deg steps over [-90, 90] and then some.
-MAX_MOUNT_STEPS_PER_AXIS = 100_000
 #: Longest pose name accepted (a label, not a document).
 MAX_POSE_NAME_CHARS = 200
 
 BETA_LIMIT_DEG = math.degrees(BETA_LIMIT)
+_BETA_START, _BETA_STOP, _BETA_STEP = DEFAULT_BETA_RANGE_DEG
 
 # The core's option tuples become enums in the schema (Literal of a tuple = its members).
 Mode = Literal[MODES]  # type: ignore[valid-type]
@@ -187,41 +184,19 @@ class CoverageRequest(DesignIn):
 class GridAxis(_Strict):
     """An inclusive grid ``start, start + step, ... <= stop`` of one mount angle."""
 
-    start_deg: float = Field(-BETA_LIMIT_DEG, ge=-BETA_LIMIT_DEG, le=BETA_LIMIT_DEG)
-    stop_deg: float = Field(BETA_LIMIT_DEG, ge=-BETA_LIMIT_DEG, le=BETA_LIMIT_DEG)
-    step_deg: float = Field(10.0, gt=0, le=2 * BETA_LIMIT_DEG, allow_inf_nan=False)
-
-    @model_validator(mode="after")
-    def _ordered(self) -> GridAxis:
-        if self.stop_deg < self.start_deg:
-            raise ValueError("stop_deg must not be below start_deg")
-        return self
-
-    def count(self) -> int:
-        """Number of grid values."""
-        # The small slack keeps stop itself when (stop - start) / step is a whole number
-        # that rounding left a hair below it.
-        return int(math.floor((self.stop_deg - self.start_deg) / self.step_deg + 1e-9)) + 1
-
-    def values_rad(self) -> np.ndarray:
-        """The grid (rad)."""
-        return np.radians(self.start_deg + self.step_deg * np.arange(self.count()))
+    start_deg: float = Field(_BETA_START, ge=-BETA_LIMIT_DEG, le=BETA_LIMIT_DEG)
+    stop_deg: float = Field(_BETA_STOP, ge=-BETA_LIMIT_DEG, le=BETA_LIMIT_DEG)
+    step_deg: float = Field(_BETA_STEP, gt=0, le=2 * BETA_LIMIT_DEG, allow_inf_nan=False)
 
 
 class MountRequest(DesignIn):
-    """Search (beta1, beta2) for the largest clearance JL with every pose reachable."""
+    """Search (beta1, beta2) for the largest clearance JL with every pose reachable.
+
+    At most ``MAX_MOUNTS`` (100,000) grid points in all (the core checks it).
+    """
 
     beta1_grid: GridAxis = Field(default_factory=GridAxis)
     beta2_grid: GridAxis = Field(default_factory=GridAxis)
-
-    @model_validator(mode="after")
-    def _grid_limit(self) -> MountRequest:
-        n = self.beta1_grid.count() * self.beta2_grid.count()
-        if n > MAX_MOUNTS:
-            raise ValueError(
-                f"beta1_grid x beta2_grid: {n} mounts, more than the {MAX_MOUNTS} allowed"
-            )
-        return self
 
 
 class DesignPut(DesignIn):

@@ -15,6 +15,8 @@ COMMAND_MODULES = [
     "cmd_sweep",
     "cmd_coverage",
     "cmd_mount",
+    "cmd_serve",
+    "cmd_snapshot",
 ]
 
 
