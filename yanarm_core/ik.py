@@ -21,7 +21,7 @@ from .validation import check_alpha, check_finite, check_rotation_matrix
 #: det = -sin^2(alpha) cos(t2). -pi/2: w3' = w1 (gimbal lock); +pi/2: coplanar at the rim.
 SINGULAR_T2 = (-np.pi / 2.0, np.pi / 2.0)
 #: Poses solved per chunk on large batches (keeps the temporaries in cache).
-IK_CHUNK = 8192
+IK_CHUNK = 4096
 
 
 @dataclass(frozen=True)
@@ -147,33 +147,36 @@ def _ik_closed_form(a: Array, R_S: Array) -> tuple[Array, Array]:
     zx = ca * w1[0] + cb * c - gamma * s2
     zy = ca * w1[1] - cb * s - gamma * s * c
     zz = ca * w1[2] + np.zeros_like(gamma)
+    # t2 = atan2(z_z, s z_x + c z_y); the arguments have magnitude s for a unit z, so they
+    # give cos t2 and sin t2 without trig calls.
     y2, x2 = zz, s * zx + c * zy
     t2 = np.arctan2(y2, x2)
-    # t1: rotate z onto q about w1; degenerate (t1 free, 0 chosen) when z lies on w1.
-    y1 = w1[0] * (zy * qz - zz * qy) + w1[1] * (zz * qx - zx * qz) + w1[2] * (zx * qy - zy * qx)
+    # t1: rotate z onto q about w1: atan2(z . (q x w1), z . q - k^2), both of magnitude
+    # 1 - k^2. Degenerate (t1 free, 0 chosen) when z lies on w1.
+    qw = (qy * w1[2] - qz * w1[1], qz * w1[0] - qx * w1[2], qx * w1[1] - qy * w1[0])
+    y1 = zx * qw[0] + zy * qw[1] + zz * qw[2]
     x1 = zx * qx + zy * qy + zz * qz - k * k
     off_axis = (1.0 - k * k) > AXIS_DEGENERACY_TOL
     y1 = np.where(off_axis, y1, 0.0)
     x1 = np.where(off_axis, x1, 1.0)
     t1 = np.arctan2(y1, x1)
 
-    # q2 = exp(-w2^ t2) exp(-w1^ t1) r, by Rodrigues' formula twice (Murray et al. eq. 2.14);
-    # cos and sin of t1, t2 come from the atan2 arguments, saving four trig calls.
-    n1, n2 = np.hypot(x1, y1), np.hypot(x2, y2)
-    v = _rotate(w1, x1 / n1, -y1 / n1, (rx, ry, rz))
-    v = _rotate((c, -s, 0.0 * s), x2 / n2, -y2 / n2, v)
-    t3 = np.arctan2(-v[2], -v[1])
+    # q2 = exp(-w2^ t2) exp(-w1^ t1) r by Rodrigues' formula (Murray et al. eq. 2.14), with
+    # the per-pose parts (w1 x r, w1 . r) hoisted out of the branch axis. An unreachable pose
+    # (gamma clamped) has |z| != 1, so its norms are measured instead of assumed.
+    n1 = np.where(off_axis, np.where(reachable[..., None], 1.0 - k * k, np.hypot(x1, y1)), 1.0)
+    n2 = np.where(reachable[..., None], s, np.hypot(x2, y2))
+    ct, st = x1 / n1, -y1 / n1
+    wr = (w1[1] * rz - w1[2] * ry, w1[2] * rx - w1[0] * rz, w1[0] * ry - w1[1] * rx)
+    wdr = (w1[0] * rx + w1[1] * ry + w1[2] * rz) * (1.0 - ct)
+    vx = rx * ct + wr[0] * st + w1[0] * wdr
+    vy = ry * ct + wr[1] * st + w1[1] * wdr
+    vz = rz * ct + wr[2] * st + w1[2] * wdr
+    # About w2 = (c, -s, 0) by -t2; only the y and z components enter t3 = atan2(-q2_z, -q2_y).
+    ct, st = x2 / n2, -y2 / n2
+    d2 = (c * vx - s * vy) * (1.0 - ct)
+    q2y = vy * ct - c * vz * st - s * d2
+    q2z = vz * ct + (c * vy + s * vx) * st
+    t3 = np.arctan2(-q2z, -q2y)
 
     return _closed_interval(np.stack([t1, t2, t3], axis=-1)), reachable
-
-
-def _rotate(w: tuple, ct: Array, st: Array, v: tuple) -> tuple[Array, Array, Array]:
-    """Component-wise ``exp(w^ t) v`` for a unit axis ``w``, given ``cos t`` and ``sin t``."""
-    wx, wy, wz = w
-    vx, vy, vz = v
-    dot = (wx * vx + wy * vy + wz * vz) * (1.0 - ct)
-    return (
-        vx * ct + (wy * vz - wz * vy) * st + wx * dot,
-        vy * ct + (wz * vx - wx * vz) * st + wy * dot,
-        vz * ct + (wx * vy - wy * vx) * st + wz * dot,
-    )
