@@ -79,6 +79,8 @@ class Explorer:
         shared: The shared design all clients and the HTTP API see.
         body: The body drawn (translucent) and measured against (JL).
         field: The body's clearance field (``clearance_field(body)``).
+        mount_step_deg: Grid step of "optimise mount" over beta1 and beta2 in [-90, 90]
+            (default: the core's, as ``yanarm mount``).
     """
 
     def __init__(
@@ -87,8 +89,11 @@ class Explorer:
         shared: SharedDesign,
         body: BodyModel | None,
         field: Any | None,
+        *,
+        mount_step_deg: float = DEFAULT_BETA_RANGE_DEG[2],
     ) -> None:
         self.server = server
+        self.mount_step_deg = float(mount_step_deg)
         self.shared = shared
         self.body = body
         self._local = threading.local()
@@ -209,14 +214,7 @@ class Explorer:
         @c.upload.on_upload
         def _(event: viser.GuiEvent) -> None:
             uploaded = c.upload.value
-            self._guarded(
-                event.client,
-                lambda: self.shared.update(
-                    self.shared.get().replace(
-                        poses=pose_set_from_bytes(uploaded.content, uploaded.name)
-                    )
-                ),
-            )
+            self._guarded(event.client, lambda: self.upload_poses(uploaded.name, uploaded.content))
 
         for handle in c.theta:
 
@@ -330,6 +328,11 @@ class Explorer:
 
     # ------------------------------------------------------------------ actions
 
+    def upload_poses(self, filename: str, content: bytes) -> DesignSpec:
+        """Make the poses of an uploaded pose file (JSON or CSV) the design's targets."""
+        poses = pose_set_from_bytes(content, filename)
+        return self.shared.update(self.shared.get().replace(poses=poses))
+
     def _go_to_picked_pose(self) -> None:
         c = self.controls
         view = self.latest or self._computer.compute(self.shared.get(), self.theta)
@@ -382,8 +385,8 @@ class Explorer:
         c.apply_mount.disabled = True
         c.mount_progress.value = 0.0
         c.mount_progress.animated = True
-        lo, hi, step = (math.radians(v) for v in DEFAULT_BETA_RANGE_DEG)
-        grid = beta_grid(lo, hi, step)
+        lo, hi, _ = DEFAULT_BETA_RANGE_DEG
+        grid = beta_grid(math.radians(lo), math.radians(hi), math.radians(self.mount_step_deg))
         try:
             result = optimise_mount(
                 spec.alpha,

@@ -44,8 +44,7 @@ def jl_map_image(mount_json: dict[str, Any], *, dpi: int = 100) -> np.ndarray:
     b2 = np.asarray(mount_json["beta2_deg"], dtype=float)
     fig, ax = plt.subplots(figsize=(4.0, 3.2), dpi=dpi)
     try:
-        cmap = plt.get_cmap("viridis").copy()
-        cmap.set_bad((0.8, 0.8, 0.8))
+        cmap = plt.get_cmap("viridis").with_extremes(bad=(0.8, 0.8, 0.8))
         extent = (b1[0], b1[-1], b2[0], b2[-1]) if b1.size > 1 and b2.size > 1 else None
         im = ax.imshow(
             np.ma.masked_invalid(jl), origin="lower", aspect="auto", cmap=cmap, extent=extent

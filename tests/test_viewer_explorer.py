@@ -1,0 +1,328 @@
+"""The explorer on a real viser server, without a browser.
+
+Assigning ``handle.value`` on the server fires the GUI callbacks synchronously
+(PLATFORM-NOTES sec. 2), so these tests drive the same code paths a browser does and then
+read the scene handles and the readout. Expected values come from the core directly and from
+independent checks (scipy's matrix exponential and rotations, distances between points).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+import re
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+import trimesh
+import viser
+from scipy.linalg import expm
+from scipy.spatial.transform import Rotation
+from viser._gui_handles import GuiEvent, UploadedFile
+
+from app.viewer import Explorer, SharedDesign
+from app.viewer.controls import FILE_POSE_SET
+from app.viewer.export import CURVE_FILE, DESIGN_FILE, SCENE_FILE, SWEEP_FILE
+from app.viewer.scene import GHOST_BAD_COLOR, GHOST_OK_COLOR
+from yanarm_core.body import default_body
+from yanarm_core.clearance import clearance_field, design_clearance
+from yanarm_core.design_spec import default_design, design_spec_from_json
+from yanarm_core.evaluate import evaluate_design
+from yanarm_core.geometry import DEFAULT_LINK_RADII_M
+from yanarm_core.ik import solve_ik
+from yanarm_core.mechanism import DEFAULT_UPPER_ARM_LENGTH_M, mechanism_axes
+from yanarm_core.so3 import hat
+
+WAIT_S = 30.0  # generous: a busy 2-core machine; no test asserts on time
+
+
+@pytest.fixture(scope="module")
+def body():
+    return default_body()
+
+
+@pytest.fixture(scope="module")
+def field(body, sdf_cache_dir):
+    return clearance_field(body, cache_dir=sdf_cache_dir)
+
+
+@pytest.fixture
+def explorer(body, field) -> Iterator[Explorer]:
+    with contextlib.redirect_stdout(io.StringIO()):  # viser prints a banner
+        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    ex = Explorer(server, SharedDesign(default_design()), body, field, mount_step_deg=15.0)
+    assert ex.wait_idle(WAIT_S)
+    yield ex
+    ex.close()
+    with contextlib.redirect_stdout(io.StringIO()):
+        server.stop()
+
+
+def settle(ex: Explorer) -> None:
+    assert ex.wait_idle(WAIT_S)
+
+
+def readout_ar_op(ex: Explorer) -> float | None:
+    m = re.search(r"\| AR_op \| (\S+)", ex.controls.readout.content)
+    assert m is not None, ex.controls.readout.content
+    return None if m.group(1) == "infeasible" else float(m.group(1))
+
+
+def core_ar_op_deg(alpha_deg: float, **kw) -> float:
+    best = evaluate_design(math.radians(alpha_deg), default_design().poses, **kw).best
+    return math.degrees(float(best.ar_op))
+
+
+def click(button) -> None:
+    button.value = True  # buttons always fire their callbacks
+
+
+def test_initial_view_shows_the_default_design(explorer):
+    ex = explorer
+    assert readout_ar_op(ex) == pytest.approx(core_ar_op_deg(72.0), abs=0.005)
+    for key in ("body", "axes", "link1", "link2", "upper_arm", "ghosts", "p2_arc", "p3_patch"):
+        assert key in ex.scene.handles, key
+    assert ex.scene.handles["jl_label"].text.startswith("JL ")
+    assert ex.controls.alpha.value == 72.0 and ex.controls.pose_set.value == "aaos"
+    assert "coverage (region:adl-gates)" in ex.controls.readout.content
+    assert ex.controls.curve.visible
+
+
+def test_alpha_slider_updates_design_readout_and_scene_in_place(explorer):
+    ex = explorer
+    link1, patch = ex.scene.handles["link1"], ex.scene.handles["p3_patch"]
+    before = np.array(patch.vertices)
+    ex.controls.alpha.value = 60.0
+    settle(ex)
+    assert math.degrees(ex.shared.get().alpha) == pytest.approx(60.0)
+    assert readout_ar_op(ex) == pytest.approx(core_ar_op_deg(60.0), abs=0.005)
+    # Same nodes, new vertices: updated in place, not re-added.
+    assert ex.scene.handles["link1"] is link1 and ex.scene.handles["p3_patch"] is patch
+    assert not np.allclose(before, patch.vertices)
+    # Independent check of the P3 patch corner: r2 * exp(w1^ t1) exp(w2^ t2) w3 (scipy expm).
+    iv = evaluate_design(math.radians(60.0), default_design().poses).best.intervals
+    w1, w2, w3 = mechanism_axes(math.radians(60.0))
+    corner = DEFAULT_LINK_RADII_M[1] * (expm(hat(w1) * iv[0, 0]) @ expm(hat(w2) * iv[1, 0]) @ w3)
+    assert np.min(np.linalg.norm(patch.vertices - corner, axis=1)) < 1e-6
+    radii = np.linalg.norm(patch.vertices, axis=1)
+    assert np.allclose(radii, DEFAULT_LINK_RADII_M[1], atol=1e-6)
+    assert ex.latencies_ms and all(t > 0 for t in ex.latencies_ms)
+
+
+def test_shared_update_moves_every_control_without_feedback(explorer):
+    ex = explorer
+    computed = ex._worker.computed
+    ex.shared.update({"alpha_deg": 80.0, "beta1_deg": 10.0, "mode": "consistent"})
+    settle(ex)
+    c = ex.controls
+    assert (c.alpha.value, c.beta1.value, c.mode.value) == (80.0, 10.0, "consistent")
+    assert ex.shared.version == 1  # the handle echoes did not write the design back
+    assert ex._worker.computed - computed == 1
+    expected = evaluate_design(
+        math.radians(80.0), default_design().poses, beta1=math.radians(10.0), mode="consistent"
+    ).best
+    shown = readout_ar_op(ex)
+    assert (shown is None) == (expected is None)
+    if expected is not None:
+        assert shown == pytest.approx(math.degrees(float(expected.ar_op)), abs=0.005)
+
+
+def test_rapid_slider_events_coalesce_to_the_last_value(explorer):
+    ex = explorer
+    computed = ex._worker.computed
+    for k in range(40):
+        ex.controls.alpha.value = 50.0 + 0.5 * k
+    settle(ex)
+    assert ex.shared.version == 40
+    assert ex._worker.computed - computed < 40
+    assert readout_ar_op(ex) == pytest.approx(core_ar_op_deg(69.5), abs=0.005)
+    assert ex.latest.spec.alpha == pytest.approx(math.radians(69.5))
+
+
+def test_out_of_range_input_is_refused_and_the_slider_reverted(explorer):
+    ex = explorer
+    ex.controls.beta1.value = 95.0  # beyond the slider's range, as a crafted message could
+    settle(ex)
+    assert ex.shared.version == 0 and ex.controls.beta1.value == 0.0
+    assert "Not applied" in ex.controls.status.content and "beta1" in ex.controls.status.content
+
+
+def test_upper_arm_follows_the_joint_sliders(explorer):
+    ex = explorer
+    theta_deg = (30.0, -40.0, 25.0)
+    for handle, v in zip(ex.controls.theta, theta_deg, strict=True):
+        handle.value = v
+    settle(ex)
+    assert np.degrees(ex.theta) == pytest.approx(theta_deg)
+    # Independent FK: R = exp(w1^ t1) exp(w2^ t2) exp(w3^ t3) with scipy's expm.
+    w = mechanism_axes(math.radians(72.0))
+    t = np.radians(theta_deg)
+    R = expm(hat(w[0]) * t[0]) @ expm(hat(w[1]) * t[1]) @ expm(hat(w[2]) * t[2])
+    wxyz = np.asarray(ex.scene.handles["upper_arm"].wxyz)
+    shown = Rotation.from_quat(np.r_[wxyz[1:], wxyz[0]]).as_matrix()
+    assert shown == pytest.approx(R, abs=1e-5)
+
+
+def test_picker_jumps_to_the_target_pose_on_the_chosen_branch(explorer):
+    ex = explorer
+    c = ex.controls
+    target = default_design().poses.rotations_j[1]
+    c.pick_pose.value = c.pick_pose.options[1]
+    c.pick_branch.value = "1"
+    click(c.go_to_pose)
+    settle(ex)
+    ik = solve_ik(math.radians(72.0), target)
+    assert ex.theta == pytest.approx(ik.theta[1], abs=1e-12)
+    assert [h.value for h in c.theta] == pytest.approx(np.degrees(ik.theta[1]), abs=1e-9)
+    wxyz = np.asarray(ex.scene.handles["upper_arm"].wxyz)
+    shown = Rotation.from_quat(np.r_[wxyz[1:], wxyz[0]]).as_matrix()
+    assert shown == pytest.approx(target, abs=1e-5)  # the arm sits in its ghost
+    ghost = np.asarray(ex.scene.handles["ghosts"].batched_wxyzs)[1]
+    assert Rotation.from_quat(np.r_[ghost[1:], ghost[0]]).as_matrix() == pytest.approx(
+        target, abs=1e-5
+    )
+
+
+def test_unreachable_poses_are_red_and_the_swept_sets_hidden(explorer):
+    ex = explorer
+    ex.controls.alpha.value = 20.0
+    settle(ex)
+    reach = solve_ik(math.radians(20.0), default_design().poses.rotations_j).reachable
+    assert not reach.all()
+    colors = np.asarray(ex.scene.handles["ghosts"].batched_colors)
+    for k, ok in enumerate(reach):
+        if not ok:
+            assert tuple(colors[k]) == GHOST_BAD_COLOR
+    assert readout_ar_op(ex) is None
+    for key in ("p2_arc", "p3_patch", "jl_pair", "jl_label"):
+        assert ex.scene.handles[key].visible is False, key
+    ex.controls.alpha.value = 72.0
+    settle(ex)
+    assert ex.scene.handles["p3_patch"].visible is True
+    margins = evaluate_design(math.radians(72.0), default_design().poses)
+    chosen = margins.ik.singularity_margin[np.arange(4), margins.best.branches]
+    expect = [GHOST_BAD_COLOR if m < math.radians(10.0) else GHOST_OK_COLOR for m in chosen]
+    assert [tuple(x) for x in ex.scene.handles["ghosts"].batched_colors] == expect
+
+
+def test_jl_pair_and_label_match_the_clearance(explorer, field):
+    ex = explorer
+    best = evaluate_design(math.radians(72.0), default_design().poses).best
+    clearance = design_clearance(math.radians(72.0), best.intervals, field=field)
+    assert ex.scene.handles["jl_label"].text == f"JL {clearance.jl_m * 1e3:.1f} mm"
+    pair = np.asarray(ex.scene.handles["jl_pair"].points)[0]
+    # The pair is the tube-surface point and its closest body point: |JL| apart.
+    assert np.linalg.norm(pair[1] - pair[0]) == pytest.approx(abs(clearance.jl_m), abs=1e-4)
+    assert f"| JL | {clearance.jl_m * 1e3:.1f} mm" in ex.controls.readout.content
+
+
+def test_preset_axial_and_pose_file_change_the_targets(explorer):
+    ex = explorer
+    c = ex.controls
+    c.pose_set.value = "adl-namdari"
+    settle(ex)
+    assert ex.shared.get().preset == "adl-namdari"
+    assert c.pick_pose.options[0] == "1. flexion 121"
+    before = ex.shared.get().poses.rotations_j.copy()
+    c.axial.value = 30.0
+    settle(ex)
+    assert not np.allclose(before, ex.shared.get().poses.rotations_j)
+
+    poses = [
+        {"name": "reach forward", "plane_deg": 90, "elevation_deg": 90},
+        {"name": "hand to mouth", "plane_deg": 60, "elevation_deg": 45, "axial_deg": 20},
+        {"name": "side", "plane_deg": 0, "elevation_deg": 60},
+    ]
+    c.upload._impl.value = UploadedFile("mine.json", json.dumps(poses).encode())
+    for cb in c.upload._impl.update_cb:
+        cb(GuiEvent(client=None, client_id=None, target=c.upload))
+    settle(ex)
+    spec = ex.shared.get()
+    assert spec.preset is None and spec.poses.names == ("reach forward", "hand to mouth", "side")
+    assert c.pose_set.value == FILE_POSE_SET
+    assert len(ex.scene.handles["ghosts"].batched_wxyzs) == 3  # re-added: new topology
+    assert "3. side" in c.readout.content
+
+
+def test_bad_pose_file_and_file_entry_without_a_file_are_refused(explorer):
+    ex = explorer
+    c = ex.controls
+    c.upload._impl.value = UploadedFile("bad.json", b'[{"name": "x", "plane_deg": 0}]')
+    for cb in c.upload._impl.update_cb:
+        cb(GuiEvent(client=None, client_id=None, target=c.upload))
+    assert "elevation_deg" in c.status.content and ex.shared.version == 0
+    c.pose_set.value = FILE_POSE_SET
+    settle(ex)
+    assert c.pose_set.value == "aaos" and ex.shared.version == 0
+
+
+def test_optimise_alpha_jumps_to_the_smallest_ar_op(explorer):
+    ex = explorer
+    click(ex.controls.optimise_alpha)
+    settle(ex)
+    alpha_deg = math.degrees(ex.shared.get().alpha)
+    assert ex.controls.alpha.value == pytest.approx(alpha_deg)
+    best = core_ar_op_deg(alpha_deg)
+    # Brute force over whole degrees with evaluate_design (not the sweep the button uses).
+    for a in range(1, 180):
+        ev = evaluate_design(math.radians(a), default_design().poses).best
+        if ev is not None:
+            assert best <= math.degrees(float(ev.ar_op)) + 1e-9
+    assert readout_ar_op(ex) == pytest.approx(best, abs=0.005)
+
+
+def test_optimise_mount_shows_the_map_and_applies_the_best_mount(explorer, field):
+    ex = explorer
+    blank = np.array(ex.controls.mount_map.image)
+    assert ex.controls.apply_mount.disabled
+    ex.start_optimise_mount().join(WAIT_S)
+    mount = ex.last_mount_json
+    assert mount is not None and mount["mounts"] == 13 * 13
+    assert ex.controls.mount_progress.value == 100.0
+    assert np.array(ex.controls.mount_map.image).shape != blank.shape
+    assert not ex.controls.apply_mount.disabled
+    click(ex.controls.apply_mount)
+    settle(ex)
+    best = mount["best"]
+    assert (ex.controls.beta1.value, ex.controls.beta2.value) == (
+        best["beta1_deg"],
+        best["beta2_deg"],
+    )
+    # The explorer's JL at the applied mount is the search's refined best JL.
+    spec = ex.shared.get()
+    ev = evaluate_design(spec.alpha, spec.poses, beta1=spec.beta1, beta2=spec.beta2)
+    jl = design_clearance(
+        spec.alpha, ev.best.intervals, beta1=spec.beta1, beta2=spec.beta2, field=field
+    ).jl_m
+    assert jl == pytest.approx(best["jl_m"], abs=1e-6)
+    assert f"| JL | {jl * 1e3:.1f} mm" in ex.controls.readout.content
+
+
+def test_export_files(explorer):
+    ex = explorer
+    files = ex.export(None)
+    assert sorted(files) == sorted([DESIGN_FILE, SWEEP_FILE, CURVE_FILE, SCENE_FILE])
+    spec = design_spec_from_json(json.loads(files[DESIGN_FILE]))
+    assert spec.alpha == ex.shared.get().alpha and spec.preset == "aaos"
+    assert files[CURVE_FILE][:4] == b"\x89PNG"
+    assert files[SWEEP_FILE].decode().splitlines()[0] == "alpha_deg,ar_op_deg,feasible"
+    scene = trimesh.load(io.BytesIO(files[SCENE_FILE]), file_type="glb")
+    assert {"body", "upper_arm", "link1", "link2", "p3_patch"} <= set(scene.graph.nodes)
+    # The posed arm: at theta = 0 it hangs, its lowest point near the elbow (z = -L).
+    transform, geometry = scene.graph.get("upper_arm")
+    z = trimesh.transform_points(scene.geometry[geometry].vertices, transform)[:, 2]
+    assert z.min() < -0.8 * DEFAULT_UPPER_ARM_LENGTH_M
+    # After a pose change the export follows: the arm points along the pose's arm direction.
+    ex.set_theta(np.radians([40.0, -60.0, 10.0]))
+    settle(ex)
+    scene = trimesh.load(io.BytesIO(ex.export(None)[SCENE_FILE]), file_type="glb")
+    transform, geometry = scene.graph.get("upper_arm")
+    v = trimesh.transform_points(scene.geometry[geometry].vertices, transform)
+    w = mechanism_axes(math.radians(72.0))
+    t = np.radians([40.0, -60.0, 10.0])
+    R = expm(hat(w[0]) * t[0]) @ expm(hat(w[1]) * t[1]) @ expm(hat(w[2]) * t[2])
+    elbow_dir = R @ np.array([0.0, 0.0, -1.0])
+    assert np.max(v @ elbow_dir) > 0.8 * DEFAULT_UPPER_ARM_LENGTH_M
