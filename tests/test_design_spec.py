@@ -15,8 +15,13 @@ def test_default_design():
 
 
 def test_json_round_trip_with_custom_poses():
-    obj = {"alpha_deg": 80, "beta1_deg": 10, "poses": [{"name": "A", "plane_deg": 20, "elevation_deg": 90}],
-           "mode": "consistent", "range_measure": "circular"}
+    obj = {
+        "alpha_deg": 80,
+        "beta1_deg": 10,
+        "poses": [{"name": "A", "plane_deg": 20, "elevation_deg": 90}],
+        "mode": "consistent",
+        "range_measure": "circular",
+    }
     d = design_spec_from_json(obj)
     assert d.preset is None and d.poses.names == ("A",)
     again = design_spec_from_json(design_spec_to_json(d))

@@ -145,7 +145,7 @@ def test_numerical_ik_finds_one_of_the_branches():
         th = rng.uniform(-np.pi, np.pi, 3)
         R = forward_kinematics(a, th).rotation_j
         res = least_squares(
-            lambda x: (forward_kinematics(a, x).rotation_j - R).ravel(),
+            lambda x, R=R: (forward_kinematics(a, x).rotation_j - R).ravel(),
             rng.uniform(-np.pi, np.pi, 3),
         )
         if res.cost > 1e-16:
@@ -161,7 +161,9 @@ def test_broadcast_over_designs():
     for i, a in enumerate(alphas):
         np.testing.assert_allclose(ik.theta[i], solve_ik(a, poses).theta)
     b = solve_ik(1.2, poses[None], beta1=np.array([0.0, 0.3])[:, None])
-    np.testing.assert_allclose(b.theta[1], solve_ik(1.2, mount_rotation(0.3, 0).T @ poses).theta, atol=1e-12)
+    np.testing.assert_allclose(
+        b.theta[1], solve_ik(1.2, mount_rotation(0.3, 0).T @ poses).theta, atol=1e-12
+    )
 
 
 @pytest.mark.parametrize(

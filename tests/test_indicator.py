@@ -46,7 +46,16 @@ def test_against_brute_force(mode, spread, measure):
 
 def test_combinations_are_lexicographic():
     c = branch_combinations(3)
-    assert c.tolist() == [[0, 0, 0], [0, 0, 1], [0, 1, 0], [0, 1, 1], [1, 0, 0], [1, 0, 1], [1, 1, 0], [1, 1, 1]]
+    assert c.tolist() == [
+        [0, 0, 0],
+        [0, 0, 1],
+        [0, 1, 0],
+        [0, 1, 1],
+        [1, 0, 0],
+        [1, 0, 1],
+        [1, 1, 0],
+        [1, 1, 1],
+    ]
 
 
 def test_ties_pick_the_lexicographically_smallest_combination():
@@ -100,7 +109,9 @@ def test_large_sets_need_consistent_mode_and_match_enumeration(monkeypatch):
     assert best_combination(ik.theta, mode="consistent").branches.tolist() == big.branches.tolist()
 
 
-@pytest.mark.parametrize(("opt", "value"), [("mode", "fast"), ("spread", "mad"), ("range_measure", "arc")])
+@pytest.mark.parametrize(
+    ("opt", "value"), [("mode", "fast"), ("spread", "mad"), ("range_measure", "arc")]
+)
 def test_bad_options_name_the_allowed_values(opt, value):
     with pytest.raises(ValueError, match=f"{opt}: expected one of"):
         best_combination(np.zeros((2, 2, 3)), **{opt: value})

@@ -41,7 +41,9 @@ def test_exp_so3_against_scipy_expm():
 def test_elementary_rotations_against_scipy():
     t = rng.uniform(-4, 4, 20)
     for ours, axis in ((rot_x, "x"), (rot_y, "y"), (rot_z, "z")):
-        np.testing.assert_allclose(ours(t), Rotation.from_euler(axis, t[:, None]).as_matrix(), atol=1e-14)
+        np.testing.assert_allclose(
+            ours(t), Rotation.from_euler(axis, t[:, None]).as_matrix(), atol=1e-14
+        )
 
 
 def test_fk_is_product_of_exponentials_eq3():
@@ -75,7 +77,9 @@ def test_fk_batch_shapes(shape):
 def test_mount_rotation_orthonormal_and_paper_frame_at_zero():
     b1, b2 = rng.uniform(-np.pi / 2, np.pi / 2, (2, 100))
     R = mount_rotation(b1, b2)
-    np.testing.assert_allclose(np.swapaxes(R, -1, -2) @ R, np.broadcast_to(np.eye(3), R.shape), atol=1e-14)
+    np.testing.assert_allclose(
+        np.swapaxes(R, -1, -2) @ R, np.broadcast_to(np.eye(3), R.shape), atol=1e-14
+    )
     np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-14)
     np.testing.assert_array_equal(mount_rotation(0.0, 0.0), np.eye(3))
     ref = Rotation.from_euler("ZX", [b1[0], b2[0]]).as_matrix()  # intrinsic Z then X = Rz @ Rx
@@ -86,7 +90,9 @@ def test_mount_applies_on_the_left():
     a, th = 1.2, np.array([0.3, -0.7, 1.9])
     fk0 = forward_kinematics(a, th)
     fk = forward_kinematics(a, th, beta1=0.4, beta2=-0.3)
-    np.testing.assert_allclose(fk.rotation_j, mount_rotation(0.4, -0.3) @ fk0.rotation_j, atol=1e-14)
+    np.testing.assert_allclose(
+        fk.rotation_j, mount_rotation(0.4, -0.3) @ fk0.rotation_j, atol=1e-14
+    )
 
 
 def test_moving_axes_are_jacobian_columns():
@@ -119,7 +125,7 @@ def test_singularity_is_at_t2_pm_90_for_every_alpha():
             J = moving_axes_s(a, [0.7, t2, -0.4])
             det = np.linalg.det(J)
             assert (abs(det) < 1e-12) == singular
-            np.testing.assert_allclose(det, -np.sin(a) ** 2 * np.cos(t2), atol=1e-12)
+            np.testing.assert_allclose(det, -(np.sin(a) ** 2) * np.cos(t2), atol=1e-12)
     # t2 = -90: w3' coincides with w1 (gimbal lock).
     J = moving_axes_s(1.1, [0.4, -np.pi / 2, 0.0])
     np.testing.assert_allclose(J[2], J[0], atol=1e-12)

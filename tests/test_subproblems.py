@@ -42,9 +42,7 @@ def test_sp2_both_roots_satisfy_equation():
     r = paden_kahan_2(w1, w2, p, q)
     assert r.reachable.all()
     for b in range(2):
-        img = np.einsum(
-            "nij,nj->ni", exp_so3(w1, r.theta1[:, b]) @ exp_so3(w2, r.theta2[:, b]), p
-        )
+        img = np.einsum("nij,nj->ni", exp_so3(w1, r.theta1[:, b]) @ exp_so3(w2, r.theta2[:, b]), p)
         np.testing.assert_allclose(img, q, atol=1e-8)
     # Branch 0 is the +gamma root: z . (w1 x w2) >= 0.
     g = np.einsum("nbi,ni->nb", r.z, np.cross(w1, w2))

@@ -31,7 +31,9 @@ def test_sweep_equals_evaluate_at_every_alpha():
 
 
 def test_sweep_marks_small_alphas_unreachable():
-    s = sweep_alpha(preset_pose_set("aaos"), alpha_grid(np.radians(1), np.radians(179), np.radians(1)))
+    s = sweep_alpha(
+        preset_pose_set("aaos"), alpha_grid(np.radians(1), np.radians(179), np.radians(1))
+    )
     assert not s.feasible[0] and not s.feasible[-1]  # tiny and near-180 alpha reach little
     assert s.feasible.any()
     assert np.all(s.ar_op[~s.feasible] == 0) and np.all(np.isfinite(s.ar_op))
@@ -71,7 +73,11 @@ def test_coverage_against_brute_force():
     cov = coverage(a, targets, iv)
     ik = solve_ik(a, targets.rotations_j)
     expected = [
-        any(ik.reachable[k] and all(iv[j, 0] - 1e-9 <= ik.theta[k, b, j] <= iv[j, 1] + 1e-9 for j in range(3)) for b in range(2))
+        any(
+            ik.reachable[k]
+            and all(iv[j, 0] - 1e-9 <= ik.theta[k, b, j] <= iv[j, 1] + 1e-9 for j in range(3))
+            for b in range(2)
+        )
         for k in range(len(targets))
     ]
     assert cov.covered.tolist() == expected
@@ -89,7 +95,10 @@ def test_circular_intervals_wrap():
     iv = np.radians([[170.0, 200.0], [-180, 180], [-180, 180]])
     from yanarm_core.coverage import angles_in_intervals
 
-    assert angles_in_intervals(np.radians([[-170.0, 0, 0], [150.0, 0, 0]]), iv).tolist() == [True, False]
+    assert angles_in_intervals(np.radians([[-170.0, 0, 0], [150.0, 0, 0]]), iv).tolist() == [
+        True,
+        False,
+    ]
 
 
 # The paper's result checked (README "The paper, checked").

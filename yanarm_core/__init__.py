@@ -13,7 +13,7 @@ from .design_spec import (
     load_design_file,
     make_design,
 )
-from .evaluate import DesignEvaluation, evaluate_design
+from .evaluate import DesignEvaluation, evaluate_design, evaluate_spec
 from .globe import arm_direction, globe_from_rotation, rotation_from_globe
 from .ik import IKResult, singularity_margin, solve_ik
 from .indicator import (
@@ -51,4 +51,63 @@ from .so3 import exp_so3, hat, rot_x, rot_y, rot_z, rotate_about_axis, wrap_angl
 from .subproblems import SP1Result, SP2Result, paden_kahan_1, paden_kahan_2
 from .sweep import AlphaSweep, alpha_grid, sweep_alpha
 
-__all__ = [name for name in dir() if not name.startswith("_")]
+__all__ = [
+    "AlphaSweep",
+    "BestCombination",
+    "Coverage",
+    "DEFAULT_UPPER_ARM_LENGTH_M",
+    "DesignEvaluation",
+    "DesignSpec",
+    "FKResult",
+    "IKResult",
+    "MODES",
+    "PRESETS",
+    "PoseSet",
+    "RANGE_MEASURES",
+    "REGIONS",
+    "SP1Result",
+    "SP2Result",
+    "SPREADS",
+    "alpha_grid",
+    "angles_in_intervals",
+    "arm_direction",
+    "best_combination",
+    "branch_combinations",
+    "check_intervals",
+    "coverage",
+    "default_design",
+    "design_spec_from_json",
+    "design_spec_to_json",
+    "evaluate_design",
+    "evaluate_spec",
+    "exp_so3",
+    "forward_kinematics",
+    "gates_region",
+    "globe_from_rotation",
+    "hat",
+    "joint_intervals",
+    "load_design_file",
+    "load_pose_file",
+    "make_design",
+    "mechanism_axes",
+    "mount_rotation",
+    "moving_axes_j",
+    "moving_axes_s",
+    "named_pose_set",
+    "paden_kahan_1",
+    "paden_kahan_2",
+    "pose_set_from_bytes",
+    "pose_set_from_json",
+    "pose_set_to_json",
+    "preset_pose_set",
+    "rot_x",
+    "rot_y",
+    "rot_z",
+    "rotate_about_axis",
+    "rotation_from_globe",
+    "singularity_margin",
+    "solve_ik",
+    "spread_term",
+    "sweep_alpha",
+    "wrap_angle",
+]

@@ -7,6 +7,7 @@ and the branch combination minimising AR_op gives the joint intervals.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -15,6 +16,9 @@ from .ik import IKResult, solve_ik
 from .indicator import BestCombination, best_combination
 from .poses import PoseSet, as_rotations
 from .validation import check_alpha, check_finite
+
+if TYPE_CHECKING:
+    from .design_spec import DesignSpec
 
 
 @dataclass(frozen=True)
@@ -64,4 +68,17 @@ def evaluate_design(
         mode=mode,
         spread=spread,
         range_measure=range_measure,
+    )
+
+
+def evaluate_spec(spec: DesignSpec) -> DesignEvaluation:
+    """:func:`evaluate_design` of a :class:`~yanarm_core.design_spec.DesignSpec`."""
+    return evaluate_design(
+        spec.alpha,
+        spec.poses,
+        beta1=spec.beta1,
+        beta2=spec.beta2,
+        mode=spec.mode,
+        spread=spec.spread,
+        range_measure=spec.range_measure,
     )

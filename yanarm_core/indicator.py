@@ -12,7 +12,6 @@ singularity-free cell: ``|t2| < pi/2`` (inner) or ``|t2| > pi/2`` (outer).
 from __future__ import annotations
 
 import itertools
-
 from dataclasses import dataclass
 from functools import lru_cache
 

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from yanarm_core import PRESETS, REGIONS, coverage, evaluate_design, load_pose_file, named_pose_set
+from yanarm_core import PRESETS, REGIONS, coverage, evaluate_spec, load_pose_file, named_pose_set
 from yanarm_core.paper import paper_intervals
 from yanarm_core.report import coverage_to_json
 
@@ -91,15 +91,7 @@ def run(args: argparse.Namespace) -> int:
     if args.intervals:
         intervals = parse_intervals(args.intervals)
     else:
-        ev = evaluate_design(
-            spec.alpha,
-            spec.poses,
-            beta1=spec.beta1,
-            beta2=spec.beta2,
-            mode=spec.mode,
-            spread=spec.spread,
-            range_measure=spec.range_measure,
-        )
+        ev = evaluate_spec(spec)
         if ev.best is None:
             raise ValueError(
                 "design: no feasible branch combination for its own poses "

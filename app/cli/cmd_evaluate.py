@@ -5,9 +5,6 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from yanarm_core import evaluate_design
-from yanarm_core.report import evaluation_to_json
-
 from .options import (
     add_design_options,
     add_output_options,
@@ -26,24 +23,17 @@ def register(subparsers: Any) -> None:
         "combination (paper sec. 3). Without options: alpha 72, beta 0, preset aaos.",
     )
     add_design_options(p)
+    p.add_argument("--body", metavar="FILE", help="body mesh (OBJ, STL, PLY, GLB) in J, metres")
+    p.add_argument("--no-clearance", action="store_true", help="skip the clearance JL to the body")
     add_output_options(p)
     p.set_defaults(func=run)
 
 
-def evaluation_payload(spec: Any) -> dict[str, Any]:
-    """The ``evaluate --json`` object of a design."""
-    ev = evaluate_design(
-        spec.alpha,
-        spec.poses,
-        beta1=spec.beta1,
-        beta2=spec.beta2,
-        mode=spec.mode,
-        spread=spec.spread,
-        range_measure=spec.range_measure,
-    )
-    return evaluation_to_json(
-        ev, alpha=spec.alpha, beta1=spec.beta1, beta2=spec.beta2, poses=spec.poses
-    )
+def evaluation_payload(spec: Any, *, body: Any = None, field: Any = None) -> dict[str, Any]:
+    """The ``evaluate --json`` object of a design (with JL when a body and field are given)."""
+    from yanarm_core.report.design_report import design_report  # trimesh: imported on use
+
+    return design_report(spec, body=body, field=field)
 
 
 def table(payload: dict[str, Any]) -> str:
@@ -66,8 +56,25 @@ def table(payload: dict[str, Any]) -> str:
         for i, (iv, fw) in enumerate(zip(best["intervals_deg"], best["ranges_deg"], strict=True)):
             lines.append(f"t{i + 1}         {fmt_interval(iv)}  range {fw:7.2f} deg")
         lines.append(f"branches   {best['branches']}")
+    if payload.get("jl_m") is not None:
+        mech, body = payload["jl_points_m"]
+        lines.append(
+            f"JL         {1000 * payload['jl_m']:.1f} mm ({payload['jl_link']}) to body "
+            f"{payload['body']['source']}; closest points (m) "
+            f"({mech[0]:.3f}, {mech[1]:.3f}, {mech[2]:.3f}) / ({body[0]:.3f}, {body[1]:.3f}, {body[2]:.3f})"
+        )
     return "\n".join(lines)
 
 
 def run(args: argparse.Namespace) -> int:
-    return emit(args, evaluation_payload(design_from_args(args)), table)
+    spec = design_from_args(args)
+    if args.body:
+        spec = spec.replace(body=args.body)
+    body = field = None
+    if not args.no_clearance:
+        from yanarm_core.body import body_from_path
+        from yanarm_core.sdf import clearance_field
+
+        body = body_from_path(spec.body)
+        field = clearance_field(body)
+    return emit(args, evaluation_payload(spec, body=body, field=field), table)
