@@ -30,7 +30,7 @@ from .geometry import (
     check_samples,
     link1_directions_s,
     link2_directions_s,
-    swept_points_s,
+    swept_points_j,
     to_j,
 )
 from .sdf import ClearanceField, clearance_field
@@ -52,8 +52,9 @@ class Clearance:
 
     Attributes:
         jl_m: signed clearance (m) of the link surfaces to the body, positive = clear.
-        mechanism_point_j: ``(3,)`` the point of the link surface closest to (or deepest in)
-            the body, in J (m).
+        mechanism_point_j: ``(3,)`` the point of the link surface closest to the body, in J
+            (m). For a negative JL (the centre line inside the body) it is the tube point
+            opposite the nearest body surface, JL from it along the surface normal.
         body_point_j: ``(3,)`` the closest point on the body surface, in J (m).
         link: ``"link1"`` or ``"link2"``, which link it is on.
         params: ``(3,)`` ``(t1, t2, s)`` of that point: joint angles (rad) and the fraction
@@ -87,32 +88,53 @@ def _link_point_j(
 def _refine(
     alpha: float,
     iv: Array,
-    link: int,
-    start: Array,
-    step: Array,
+    starts: list[tuple[int, Array]],
+    steps: Array,
     radii: tuple[float, float],
     beta1: float,
     beta2: float,
     field: ClearanceField,
-) -> tuple[Array, float]:
-    """Local grid search in the unit parameter box ``u = (u1, u2, us)`` around ``start``."""
+) -> list[tuple[float, int, Array]]:
+    """Local grid search in the unit parameter box ``u = (u1, u2, us)`` around each start.
+
+    Each round evaluates ``REFINE_POINTS`` values per parameter spanning +-1 step around the
+    best point so far (all starts in one lookup), then halves the step; the start itself is
+    in the first round, so the result is never worse than it.
+    """
     lo, width = iv[:, 0], iv[:, 1] - iv[:, 0]
-    best_u, best_d = start.copy(), np.inf
-    active = np.array([True, link == 1, True])  # link 1 does not depend on t2
     offsets = np.linspace(-1.0, 1.0, REFINE_POINTS)
+    best = [(np.inf, link, u.copy()) for link, u in starts]
+    step = steps.copy()
     for _ in range(REFINE_ROUNDS):
-        axes = [best_u[i] + step[i] * offsets if active[i] else best_u[i : i + 1] for i in range(3)]
-        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        grid = np.clip(grid, 0.0, 1.0)
-        t1 = lo[0] + width[0] * grid[:, 0]
-        t2 = lo[1] + width[1] * grid[:, 1]
-        pts = _link_point_j(alpha, link, t1, t2, grid[:, 2], radii, beta1, beta2)
-        d = field.signed_distance(pts)
-        i = int(np.argmin(d))
-        if d[i] < best_d:
-            best_u, best_d = grid[i], float(d[i])
+        grids = []
+        for _, link, u in best:
+            axes = [u[0] + step[0] * offsets, u[1] + step[1] * offsets, u[2] + step[2] * offsets]
+            if link == 0:
+                axes[1] = u[1:2]  # link 1 does not depend on t2
+            grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+            grids.append(np.clip(grid, 0.0, 1.0))
+        pts = [
+            _link_point_j(
+                alpha,
+                link,
+                lo[0] + width[0] * g[:, 0],
+                lo[1] + width[1] * g[:, 1],
+                g[:, 2],
+                radii,
+                beta1,
+                beta2,
+            )
+            for (_, link, _), g in zip(best, grids, strict=True)
+        ]
+        d = field.signed_distance(np.concatenate(pts))
+        sizes = np.cumsum([0] + [len(g) for g in grids])
+        for k, g in enumerate(grids):
+            dk = d[sizes[k] : sizes[k + 1]]
+            i = int(np.argmin(dk))
+            if dk[i] < best[k][0]:
+                best[k] = (float(dk[i]), best[k][1], g[i])
         step = step * (2.0 / (REFINE_POINTS - 1))
-    return best_u, best_d
+    return best
 
 
 def design_clearance(
@@ -146,31 +168,27 @@ def design_clearance(
     radii, tube = check_link_radii(link_radii, tube_radius)
     n1, n2, nl = check_samples(samples)
 
-    pts = to_j(swept_points_s(a, iv, link_radii=radii, samples=(n1, n2, nl)), b1, b2)
+    pts = swept_points_j(a, iv, beta1=b1, beta2=b2, link_radii=radii, samples=(n1, n2, nl))
     d = field.signed_distance(pts)
     n_link1 = n1 * nl
-    # Unit parameters of every sample, for the refinement start and the report.
-    u1 = np.linspace(0.0, 1.0, n1)
-    u2 = np.linspace(0.0, 1.0, n2)
-    us = np.linspace(0.0, 1.0, nl)
-    g1 = np.stack(np.meshgrid(u1, [0.0], us, indexing="ij"), -1).reshape(-1, 3)
-    g2 = np.stack(np.meshgrid(u1, u2, us, indexing="ij"), -1).reshape(-1, 3)
-    starts = [(0, int(np.argmin(d[:n_link1]))), (1, n_link1 + int(np.argmin(d[n_link1:])))]
-    candidates = []
-    for link, i in starts:
-        u = (g1[i] if link == 0 else g2[i - n_link1]).copy()
-        dist = float(d[i])
-        if refine:
-            step = np.array([1.0 / (n1 - 1), 1.0 / (n2 - 1), 1.0 / (nl - 1)])
-            u, dist = _refine(a, iv, link, u, step, radii, b1, b2, field)
-        candidates.append((dist, link, u))
+    steps = 1.0 / (np.array([n1, n2, nl]) - 1)
+    # Unit parameters (u1, u2, us) of the smallest sample of each link (swept_points_s order).
+    i1, s1 = np.unravel_index(int(np.argmin(d[:n_link1])), (n1, nl))
+    j1, j2, s2 = np.unravel_index(int(np.argmin(d[n_link1:])), (n1, n2, nl))
+    starts = [(0, np.array([i1, 0, s1]) * steps), (1, np.array([j1, j2, s2]) * steps)]
+    sampled = [float(d[:n_link1].min()), float(d[n_link1:].min())]
+    if refine:
+        candidates = _refine(a, iv, starts, steps, radii, b1, b2, field)
+    else:
+        candidates = [(sampled[k], link, u) for k, (link, u) in enumerate(starts)]
     dist, link, u = min(candidates, key=lambda c: c[0])
     t1 = iv[0, 0] + (iv[0, 1] - iv[0, 0]) * u[0]
     t2 = iv[1, 0] + (iv[1, 1] - iv[1, 0]) * u[1] if link == 1 else 0.0
     centre = _link_point_j(a, link, np.array(t1), np.array(t2), np.array(u[2]), radii, b1, b2)
+    exact, body_point = field.exact_query(centre[None])
     if refine:
-        dist = float(field.exact_signed_distance(centre[None])[0])
-    body_point = field.closest_points(centre[None])[0]
+        dist = float(exact[0])
+    body_point = body_point[0]
     offset = body_point - centre
     norm = float(np.linalg.norm(offset))
     direction = offset / norm if norm > 0 else np.zeros(3)
@@ -200,6 +218,9 @@ def swept_clearance(
     """Sampled JL (m) of a batch of designs: ``intervals (B, 3, 2)``, ``beta1/beta2 (B,)``.
 
     Vectorised over ``chunk`` designs at a time (no refinement: the mount maps' measure).
+    The sign near the surface comes from the exact inside test at each design's minimum
+    (not at every sample, as :func:`design_clearance` does), so a map value can differ from
+    ``design_clearance(..., refine=False)`` by at most twice the grid spacing there.
     ``progress(done, total)`` is called after each chunk.
     """
     iv = check_intervals_batch(intervals)
@@ -212,10 +233,29 @@ def swept_clearance(
     radii, tube = check_link_radii(link_radii, tube_radius)
     samples = check_samples(samples)
     out = np.empty(B)
+    spacing = field.grid.spacing
     for start in range(0, B, chunk):
         sl = slice(start, min(start + chunk, B))
-        pts = to_j(swept_points_s(a[sl], iv[sl], link_radii=radii, samples=samples), b1[sl], b2[sl])
-        out[sl] = field.signed_distance(pts).min(axis=-1) - tube
+        comps = swept_points_j(
+            a[sl],
+            iv[sl],
+            beta1=b1[sl],
+            beta2=b2[sl],
+            link_radii=radii,
+            samples=samples,
+            components=True,
+        )
+        n, m = comps.shape[1:]
+        d = field.signed_distance_components(comps.reshape(3, -1), exact_sign=False)
+        d = d.reshape(n, m)
+        k = np.argmin(d, axis=1)
+        dmin = d[np.arange(n), k]
+        # The grid's sign is unreliable within a spacing of the surface: fix it at the minima.
+        near = np.flatnonzero(np.abs(dmin) < spacing)
+        if near.size:
+            pts = comps[:, near, k[near]].T
+            dmin[near] = field.exact_sign(pts) * np.abs(dmin[near])
+        out[sl] = dmin - tube
         if progress is not None:
             progress(sl.stop, B)
     return out

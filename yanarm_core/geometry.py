@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .mechanism import mechanism_axes, mount_rotation, moving_axes_j
-from .so3 import Array, rotate_about_axis
+from .so3 import Array, exp_so3, rotate_about_axis
 from .validation import check_alpha, check_finite
 
 #: Default link radii (m): link 1 (axis 1 -> axis 2), link 2 (axis 2 -> axis 3). Module doc.
@@ -147,6 +147,70 @@ def _unit(n: int) -> Array:
     return np.linspace(0.0, 1.0, n)
 
 
+def _rotate_rows(E: Array, v: Array) -> list[Array]:
+    """Components ``[x, y, z]`` of ``E @ v``: ``E (..., 3, 3)``, ``v`` a list of components.
+
+    Written out as nine products of contiguous arrays: numpy's batched 3x3 matmul and
+    einsum are several times slower on millions of points (benchmarks/bench_clearance.py).
+    """
+    return [E[..., c, 0] * v[0] + E[..., c, 1] * v[1] + E[..., c, 2] * v[2] for c in range(3)]
+
+
+def swept_points_j(
+    alpha: ArrayLike,
+    intervals: Array,
+    *,
+    beta1: ArrayLike = 0.0,
+    beta2: ArrayLike = 0.0,
+    link_radii: tuple[float, float] = DEFAULT_LINK_RADII_M,
+    samples: tuple[int, int, int] = DEFAULT_SAMPLES,
+    components: bool = False,
+) -> Array:
+    """Centre-line samples of both links over the joint intervals, in J.
+
+    The mount is applied to the axes, not to the points: ``R_JS exp(w^ t) = exp((R_JS w)^ t)
+    R_JS``, so the links are rotations about the J-frame axes of the J-frame home arcs.
+
+    Args:
+        alpha: ``(*b,)`` link angle (rad).
+        intervals: ``(*b, 3, 2)`` joint intervals (rad).
+        beta1, beta2: ``(*b,)`` mount angles (rad).
+        link_radii: ``(r1, r2)`` (m); samples: ``(n1, n2, nl)`` along t1, t2 and each link.
+        components: return ``(3, *b, M)`` coordinate arrays (what the grid lookup takes)
+            instead of points.
+
+    Returns:
+        ``(*b, M, 3)`` with ``M = n1 * nl + n1 * n2 * nl``: link 1 over (t1, s), then link 2
+        over (t1, t2, s), in C order.
+    """
+    n1, n2, nl = samples
+    a = np.asarray(alpha, dtype=float)
+    batch = np.broadcast_shapes(a.shape, intervals.shape[:-2], np.shape(beta1), np.shape(beta2))
+    B = int(np.prod(batch))
+    a = np.broadcast_to(a, batch).reshape(B)
+    iv = np.broadcast_to(intervals, batch + (3, 2)).reshape(B, 3, 2)
+    R = np.broadcast_to(mount_rotation(beta1, beta2), batch + (3, 3)).reshape(B, 3, 3)
+    w_j = mechanism_axes(a) @ np.swapaxes(R, -1, -2)  # rows w1, w2, w3 in J
+    s = _unit(nl)
+    arc1 = slerp(w_j[:, None, 0], w_j[:, None, 1], s, a[:, None])  # (B, nl, 3)
+    arc2 = slerp(w_j[:, None, 1], w_j[:, None, 2], s, a[:, None])
+    lo, width = iv[..., 0], iv[..., 1] - iv[..., 0]
+    E1 = exp_so3(w_j[:, None, 0], lo[:, 0, None] + width[:, 0, None] * _unit(n1))  # (B, n1, 3, 3)
+    E2 = exp_so3(w_j[:, None, 1], lo[:, 1, None] + width[:, 1, None] * _unit(n2))
+    m1 = n1 * nl
+    out = np.empty((3, B, m1 + n1 * n2 * nl))
+    # link 1: E1 (B, n1, 1) applied to arc1 (B, 1, nl)
+    l1 = _rotate_rows(E1[:, :, None], [arc1[:, None, :, j] for j in range(3)])
+    # link 2: E1 (B, n1, 1) applied to E2 (B, n2, 1) applied to arc2 (B, 1, nl)
+    q = _rotate_rows(E2[:, :, None], [arc2[:, None, :, j] for j in range(3)])
+    l2 = _rotate_rows(E1[:, :, None], [qj.reshape(B, 1, n2 * nl) for qj in q])
+    for c in range(3):
+        out[c, :, :m1] = link_radii[0] * l1[c].reshape(B, m1)
+        out[c, :, m1:] = link_radii[1] * l2[c].reshape(B, -1)
+    out = out.reshape((3,) + batch + (out.shape[-1],))
+    return out if components else np.moveaxis(out, 0, -1)
+
+
 def swept_points_s(
     alpha: ArrayLike,
     intervals: Array,
@@ -154,34 +218,8 @@ def swept_points_s(
     link_radii: tuple[float, float] = DEFAULT_LINK_RADII_M,
     samples: tuple[int, int, int] = DEFAULT_SAMPLES,
 ) -> Array:
-    """Centre-line samples of both links over the t1 and (t1, t2) intervals, in S.
-
-    Args:
-        alpha: ``(*b,)`` link angle (rad).
-        intervals: ``(*b, 3, 2)`` joint intervals (rad).
-
-    Returns:
-        ``(*b, n1 * nl + n1 * n2 * nl, 3)``: link 1 over (t1, s), then link 2 over (t1, t2, s).
-    """
-    n1, n2, nl = samples
-    a = np.asarray(alpha, dtype=float)
-    lo, width = intervals[..., 0], intervals[..., 1] - intervals[..., 0]
-    t1 = lo[..., 0, None] + width[..., 0, None] * _unit(n1)  # (*b, n1)
-    t2 = lo[..., 1, None] + width[..., 1, None] * _unit(n2)
-    s = _unit(nl)
-    a1 = a[..., None, None]
-    l1 = link1_directions_s(a1, t1[..., :, None], s) * link_radii[0]  # (*b, n1, nl, 3)
-    a2 = a[..., None, None, None]
-    l2 = link2_directions_s(a2, t1[..., :, None, None], t2[..., None, :, None], s)
-    l2 = l2 * link_radii[1]  # (*b, n1, n2, nl, 3)
-    batch = np.broadcast_shapes(a.shape, intervals.shape[:-2])
-    return np.concatenate(
-        [
-            np.broadcast_to(l1, batch + l1.shape[-3:]).reshape(batch + (-1, 3)),
-            np.broadcast_to(l2, batch + l2.shape[-4:]).reshape(batch + (-1, 3)),
-        ],
-        axis=-2,
-    )
+    """:func:`swept_points_j` in the mechanism frame S (beta1 = beta2 = 0)."""
+    return swept_points_j(alpha, intervals, link_radii=link_radii, samples=samples)
 
 
 def grid_faces(rows: int, cols: int) -> Array:
@@ -235,7 +273,7 @@ def mechanism_geometry(
     link2 = radii[1] * link2_directions_s(a, th[0], th[1], u)
     p2_arc = radii[0] * link1_directions_s(a, t1, 1.0)
     patch = radii[1] * link2_directions_s(a, t1[:, None], t2[None, :], 1.0).reshape(-1, 3)
-    swept = swept_points_s(a, iv, link_radii=radii, samples=samples)
+    swept = swept_points_j(a, iv, beta1=b1, beta2=b2, link_radii=radii, samples=samples)
     return MechanismGeometry(
         axes_j=moving_axes_j(a, th, beta1=b1, beta2=b2),
         theta=th,
@@ -244,7 +282,7 @@ def mechanism_geometry(
         p2_arc_j=to_j(p2_arc, b1, b2),
         p3_patch_vertices_j=to_j(patch, b1, b2),
         p3_patch_faces=grid_faces(k, k),
-        swept_points_j=to_j(swept, b1, b2),
+        swept_points_j=swept,
         link_radii=radii,
         tube_radius=tube,
     )

@@ -94,9 +94,15 @@ class SDFGrid:
     def interpolate(self, points: Array) -> Array:
         """Trilinear interpolation at ``points (*b, 3)``; clamps to the cube (callers mask)."""
         p = np.asarray(points, dtype=float)
-        coords = ((p.reshape(-1, 3) - self.origin) / self.spacing).T
+        return self.interpolate_components(np.moveaxis(p, -1, 0).reshape(3, -1)).reshape(
+            p.shape[:-1]
+        )
+
+    def interpolate_components(self, comps: Array) -> Array:
+        """Trilinear interpolation at points given as components ``(3, N)`` (m)."""
+        coords = (comps - self.origin[:, None]) / self.spacing
         out = ndimage.map_coordinates(self.values, coords, order=1, mode="nearest", prefilter=False)
-        return out.reshape(p.shape[:-1]).astype(float)
+        return out.astype(float)
 
 
 def _grid_nodes(half_extent: float, n: int) -> tuple[Array, float, Array]:
@@ -261,21 +267,23 @@ class ClearanceField:
         self.grid = grid
         self.content_hash = grid.content_hash
 
-    def exact_signed_distance(self, points: ArrayLike) -> Array:
-        """Exact signed distance (trimesh closest point + inside test), positive outside."""
+    def exact_query(self, points: ArrayLike) -> tuple[Array, Array]:
+        """Exact signed distance (positive outside) and closest surface points, ``(*b,), (*b, 3)``.
+
+        trimesh's closest point (an r-tree of the faces, then point-triangle distances) and
+        the inside test (embree rays).
+        """
         p = np.asarray(points, dtype=float)
         flat = p.reshape(-1, 3)
         if len(flat) == 0:
-            return np.zeros(p.shape[:-1])
-        _, d, _ = trimesh.proximity.closest_point(self.mesh, flat)
+            return np.zeros(p.shape[:-1]), np.zeros(p.shape)
+        cp, d, _ = trimesh.proximity.closest_point(self.mesh, flat)
         inside = self.mesh.contains(flat)
-        return np.where(inside, -d, d).reshape(p.shape[:-1])
+        return np.where(inside, -d, d).reshape(p.shape[:-1]), cp.reshape(p.shape)
 
-    def closest_points(self, points: ArrayLike) -> Array:
-        """Exact closest points on the body surface, ``(*b, 3)``."""
-        p = np.asarray(points, dtype=float)
-        cp, _, _ = trimesh.proximity.closest_point(self.mesh, p.reshape(-1, 3))
-        return cp.reshape(p.shape)
+    def exact_signed_distance(self, points: ArrayLike) -> Array:
+        """Exact signed distance (m), positive outside; see :meth:`exact_query`."""
+        return self.exact_query(points)[0]
 
     def signed_distance(self, points: ArrayLike) -> Array:
         """Signed distance (m) at ``points (*b, 3)``, positive = clear of the body.
@@ -286,17 +294,35 @@ class ClearanceField:
         p = check_finite("points", points)
         if p.ndim == 0 or p.shape[-1] != 3:
             raise ValueError(f"points: expected shape (..., 3), got {p.shape}")
-        d = self.grid.interpolate(p)
-        flat_d = d.reshape(-1)
-        flat_p = p.reshape(-1, 3)
-        outside = ~self.grid.inside_box(flat_p)
-        if outside.any():
-            flat_d[outside] = self.exact_signed_distance(flat_p[outside])
-        near = (~outside) & (np.abs(flat_d) < self.grid.spacing)
-        if near.any():
-            inside = self.mesh.contains(flat_p[near])
-            flat_d[near] = np.where(inside, -1.0, 1.0) * np.abs(flat_d[near])
-        return flat_d.reshape(d.shape)
+        comps = np.ascontiguousarray(np.moveaxis(p, -1, 0).reshape(3, -1))
+        return self.signed_distance_components(comps).reshape(p.shape[:-1])
+
+    def signed_distance_components(self, comps: Array, *, exact_sign: bool = True) -> Array:
+        """:meth:`signed_distance` of points given as components ``(3, N)``; returns ``(N,)``.
+
+        ``exact_sign=False`` keeps the grid's sign near the surface (the mount maps correct
+        it at each mount's minimum only).
+        """
+        d = self.grid.interpolate_components(comps)
+        lo, hi = self.grid.origin, self.grid.upper
+        # One reduction decides the common case (every point in the cube) without a mask.
+        if comps.size and (np.any(comps.min(axis=1) < lo) or np.any(comps.max(axis=1) > hi)):
+            outside = np.any((comps < lo[:, None]) | (comps > hi[:, None]), axis=0)
+            d[outside] = self.exact_signed_distance(comps[:, outside].T)
+        else:
+            outside = np.zeros(d.shape, bool)
+        if exact_sign:
+            near = ~outside & (np.abs(d) < self.grid.spacing)
+            if near.any():
+                inside = self.mesh.contains(comps[:, near].T)
+                d[near] = np.where(inside, -1.0, 1.0) * np.abs(d[near])
+        return d
+
+    def exact_sign(self, points: ArrayLike) -> Array:
+        """``+1`` outside, ``-1`` inside the body (embree inside test), ``(*b,)``."""
+        p = np.asarray(points, dtype=float)
+        inside = self.mesh.contains(p.reshape(-1, 3))
+        return np.where(inside, -1.0, 1.0).reshape(p.shape[:-1])
 
 
 _FIELDS: dict[tuple[str, str, float, int], ClearanceField] = {}

@@ -1,0 +1,139 @@
+"""JL: analytic sphere bodies (clear and penetrating), the default body against trimesh's
+exact distance at the closest points, the batched form and bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from yanarm_core.body import body_from_parts, default_body
+from yanarm_core.clearance import design_clearance, swept_clearance
+from yanarm_core.evaluate import evaluate_design
+from yanarm_core.geometry import (
+    DEFAULT_LINK_RADII_M,
+    DEFAULT_TUBE_RADIUS_M,
+    link1_directions_s,
+    link2_directions_s,
+    swept_points_s,
+    to_j,
+)
+from yanarm_core.poses import preset_pose_set
+from yanarm_core.sdf import clearance_field
+
+ALPHA = np.radians(72.0)
+PAPER_INTERVALS = np.radians([[-58.0, 123.0], [-142.0, 15.0], [-96.0, 0.0]])
+R1, R2 = DEFAULT_LINK_RADII_M
+TUBE = DEFAULT_TUBE_RADIUS_M
+
+
+def analytic_jl(alpha, iv, beta1, beta2, centre, radius, n=(121, 121, 41)) -> float:
+    """Dense brute force of min |p - c| - R - tube over the swept links (no grid involved)."""
+    t1 = np.linspace(*iv[0], n[0])
+    t2 = np.linspace(*iv[1], n[1])
+    s = np.linspace(0.0, 1.0, n[2])
+    l1 = R1 * link1_directions_s(alpha, t1[:, None], s[None, :])
+    l2 = R2 * link2_directions_s(alpha, t1[:, None, None], t2[None, :, None], s[None, None, :])
+    pts = to_j(np.concatenate([l1.reshape(-1, 3), l2.reshape(-1, 3)]), beta1, beta2)
+    return float(np.min(np.linalg.norm(pts - centre, axis=1)) - radius - TUBE)
+
+
+def sphere_body(centre, radius):
+    m = trimesh.creation.icosphere(subdivisions=4, radius=radius)
+    m.apply_translation(centre)
+    return body_from_parts({"body": m}, "sphere")
+
+
+@pytest.fixture(scope="module")
+def body_field(sdf_cache_dir):
+    return clearance_field(default_body(), cache_dir=sdf_cache_dir)
+
+
+@pytest.mark.parametrize(
+    ("centre", "radius", "mount_deg"),
+    [
+        ((0.2, 0.0, -0.2), 0.06, (0.0, 0.0)),  # clear of the mechanism
+        ((0.2, 0.0, -0.2), 0.06, (30.0, -20.0)),
+        ((0.12, 0.0, -0.1), 0.08, (0.0, 0.0)),  # the links pass through it
+        ((-0.05, 0.15, 0.1), 0.07, (-45.0, 10.0)),
+    ],
+)
+def test_sphere_body_matches_the_analytic_clearance(tmp_path, centre, radius, mount_deg):
+    c = np.array(centre)
+    body = sphere_body(c, radius)
+    field = clearance_field(body, cache_dir=tmp_path, resolution=72)
+    b1, b2 = np.radians(mount_deg)
+    got = design_clearance(ALPHA, PAPER_INTERVALS, beta1=b1, beta2=b2, field=field)
+    want = analytic_jl(ALPHA, PAPER_INTERVALS, b1, b2, c, radius)
+    assert got.jl_m == pytest.approx(want, abs=1e-3)
+    # The closest points: one on the body's sphere, one on the tube, JL apart.
+    assert np.linalg.norm(got.body_point_j - c) == pytest.approx(radius, abs=2e-4)
+    gap = np.linalg.norm(got.mechanism_point_j - got.body_point_j)
+    assert gap == pytest.approx(abs(got.jl_m), abs=1e-3)
+
+
+@pytest.mark.parametrize("mount_deg", [(-90.0, 0.0), (-80.0, 20.0), (0.0, 0.0), (45.0, 30.0)])
+def test_default_body_jl_agrees_with_trimesh_at_its_closest_points(body_field, mount_deg):
+    mesh = body_field.mesh
+    b1, b2 = np.radians(mount_deg)
+    ev = evaluate_design(ALPHA, preset_pose_set("aaos"), beta1=b1, beta2=b2)
+    iv = ev.best.intervals
+    c = design_clearance(ALPHA, iv, beta1=b1, beta2=b2, field=body_field)
+    assert np.linalg.norm(c.mechanism_point_j - c.body_point_j) == pytest.approx(
+        abs(c.jl_m), abs=1e-3
+    )
+    if c.jl_m > 0:
+        # Clear: the tube's closest point is JL from the body by trimesh's exact distance.
+        exact_at_point = -trimesh.proximity.signed_distance(mesh, c.mechanism_point_j[None])[0]
+        assert exact_at_point == pytest.approx(c.jl_m, abs=2e-3)
+    # Brute force: exact distances on every swept sample. The refined JL can lie only below
+    # their minimum (it searches between samples), by less than the sample gap.
+    pts = to_j(swept_points_s(ALPHA, iv), b1, b2)
+    sampled = float(np.min(-trimesh.proximity.signed_distance(mesh, pts))) - TUBE
+    assert sampled - 0.02 <= c.jl_m <= sampled + 1e-3
+
+
+def test_unrefined_jl_is_the_grid_minimum_over_the_samples(body_field):
+    c = design_clearance(ALPHA, PAPER_INTERVALS, field=body_field, refine=False)
+    pts = swept_points_s(ALPHA, PAPER_INTERVALS)  # beta = 0: J is the paper frame S
+    d = body_field.signed_distance(pts)
+    assert c.jl_m == pytest.approx(d.min() - TUBE, abs=1e-12)
+
+
+def test_batched_jl_equals_one_design_at_a_time(body_field):
+    rng = np.random.default_rng(5)
+    lo = rng.uniform(-np.pi, np.pi, (5, 3))
+    ivs = np.stack([lo, lo + rng.uniform(0.2, 4.0, (5, 3))], axis=-1)
+    b1, b2 = rng.uniform(-1.5, 1.5, (2, 5))
+    calls = []
+    batch = swept_clearance(
+        ALPHA,
+        ivs,
+        beta1=b1,
+        beta2=b2,
+        field=body_field,
+        chunk=2,
+        progress=lambda d, t: calls.append((d, t)),
+    )
+    assert calls == [(2, 5), (4, 5), (5, 5)]
+    for k in range(5):
+        one = design_clearance(
+            ALPHA, ivs[k], beta1=b1[k], beta2=b2[k], field=body_field, refine=False
+        )
+        assert batch[k] == pytest.approx(one.jl_m, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"intervals": np.zeros((3, 3))}, "intervals"),
+        ({"beta1": float("nan")}, "beta1"),
+        ({"link_radii": (0.0, 0.1)}, "link_radii"),
+        ({"tube_radius": -0.01}, "tube_radius"),
+        ({"alpha": np.pi}, "alpha"),
+    ],
+)
+def test_bad_input(body_field, kwargs, message):
+    args = {"alpha": ALPHA, "intervals": PAPER_INTERVALS} | kwargs
+    with pytest.raises(ValueError, match=message):
+        design_clearance(args.pop("alpha"), args.pop("intervals"), field=body_field, **args)
