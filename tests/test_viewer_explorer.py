@@ -326,3 +326,22 @@ def test_export_files(explorer):
     R = expm(hat(w[0]) * t[0]) @ expm(hat(w[1]) * t[1]) @ expm(hat(w[2]) * t[2])
     elbow_dir = R @ np.array([0.0, 0.0, -1.0])
     assert np.max(v @ elbow_dir) > 0.8 * DEFAULT_UPPER_ARM_LENGTH_M
+
+
+def test_a_region_design_shows_capped_ghosts_or_the_cores_refusal(explorer):
+    ex = explorer
+    ex.shared.update({"preset": "adl-gates", "mode": "consistent"})
+    settle(ex)
+    n = len(ex.shared.get().poses)
+    assert n > 1000 and ex.controls.pose_set.value == "adl-gates"
+    ghosts = np.asarray(ex.scene.handles["ghosts"].batched_wxyzs)
+    assert len(ghosts) == 64
+    assert "... (" in ex.controls.readout.content  # the pose lists are cut short
+    # The paper mode enumerates 2^N combinations: the core refuses, the page says why.
+    ex.shared.update({"mode": "paper"})
+    settle(ex)
+    assert "| AR_op | not computed |" in ex.controls.readout.content
+    assert "consistent" in ex.controls.status.content
+    ex.shared.update({"preset": "aaos"})
+    settle(ex)
+    assert readout_ar_op(ex) == pytest.approx(core_ar_op_deg(72.0), abs=0.005)

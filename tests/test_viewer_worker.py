@@ -59,3 +59,26 @@ def test_close_stops_the_thread_and_ignores_later_submissions():
     assert not worker._thread.is_alive()
     worker.submit(1)
     assert worker.submitted == 0
+
+
+def test_wait_pending_reports_a_new_value_or_times_out():
+    seen: list[bool] = []
+    release = threading.Event()
+
+    def compute(v: int) -> None:
+        if v == 0:
+            seen.append(worker.wait_pending(0.05))  # nothing new: times out
+            release.wait(5.0)
+            seen.append(worker.wait_pending(5.0))  # 1 was submitted meanwhile
+
+    worker = LatestValueWorker(compute)
+    try:
+        worker.submit(0)
+        while not seen:
+            threading.Event().wait(0.01)
+        worker.submit(1)
+        release.set()
+        assert worker.wait_idle(5.0)
+        assert seen == [False, True]
+    finally:
+        worker.close()

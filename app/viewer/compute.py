@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -43,6 +44,10 @@ FloatArray = NDArray[np.float64]
 #: A pose whose chosen branch passes within this of t2 = +-90 deg is drawn in red (issue 4
 #: lead's note: "near-singular (margin < 10 deg)").
 NEAR_SINGULAR_MARGIN_DEG = 10.0
+#: Most ghost arms drawn (each is the upper-arm mesh, ~1k triangles).
+MAX_GHOSTS = 64
+#: Swept-surface samples asked of ``mechanism_geometry`` (its minimum): only drawn parts used.
+DRAW_ONLY_SAMPLES = (2, 2, 2)
 #: Alpha samples of the AR_op(alpha) curve (deg): the issue's slider range at 1 deg.
 CURVE_ALPHA_DEG = (1.0, 179.0, 1.0)
 #: Grid step of the ADL region (Gates et al. 2016) the coverage readout is measured on (deg);
@@ -112,7 +117,8 @@ class DesignComputer:
         field: the body's ``ClearanceField`` (None: no JL).
         coverage_targets: poses the coverage readout is measured on (default: the ADL
             region of Gates et al. 2016 on a 10 deg grid).
-    Not thread-safe: one worker thread owns it.
+    The worker thread computes; GUI actions (optimise alpha, the picker) read cached results
+    from other threads, so the cache is guarded by a lock (values are immutable).
     """
 
     def __init__(
@@ -129,13 +135,17 @@ class DesignComputer:
         lo, hi, step = (math.radians(v) for v in CURVE_ALPHA_DEG)
         self.curve_alphas = alpha_grid(lo, hi, step)
         self._cache: dict[str, tuple[Any, Any]] = {}
+        self._cache_lock = threading.Lock()
 
     def _cached(self, name: str, key: Any, make):
-        hit = self._cache.get(name)
+        """One entry per step: recompute when the step's inputs (``key``) changed."""
+        with self._cache_lock:
+            hit = self._cache.get(name)
         if hit is not None and hit[0] == key:
             return hit[1]
-        value = make()
-        self._cache[name] = (key, value)
+        value = make()  # outside the lock: a slow step must not block the other threads
+        with self._cache_lock:
+            self._cache[name] = (key, value)
         return value
 
     def sweep(self, spec: DesignSpec) -> AlphaSweep:
@@ -209,8 +219,14 @@ class DesignComputer:
 
         # An infeasible design has no intervals: draw the mechanism at theta only.
         draw_iv = intervals if intervals is not None else np.stack([theta, theta], axis=-1)
+        # The swept samples of the geometry are not drawn (JL samples its own): the fewest.
         geometry = mechanism_geometry(
-            spec.alpha, draw_iv, beta1=spec.beta1, beta2=spec.beta2, theta=theta
+            spec.alpha,
+            draw_iv,
+            beta1=spec.beta1,
+            beta2=spec.beta2,
+            theta=theta,
+            samples=DRAW_ONLY_SAMPLES,
         )
         link1 = tube_mesh(geometry.link1_j, geometry.tube_radius)
         link2 = tube_mesh(geometry.link2_j, geometry.tube_radius)
@@ -235,6 +251,7 @@ class DesignComputer:
         lap("clearance")
 
         fk = forward_kinematics(spec.alpha, theta, beta1=spec.beta1, beta2=spec.beta2)
+        ghosts = ghost_indices(len(spec.poses))
         frame = SceneFrame(
             axes_j=geometry.axes_j,
             link_radius_m=max(geometry.link_radii),
@@ -243,8 +260,8 @@ class DesignComputer:
             link1_mesh=Mesh(*link1),
             link2_mesh=Mesh(*link2),
             arm_wxyz=rotation_to_wxyz(fk.rotation_j),
-            ghost_wxyzs=rotation_to_wxyz(spec.poses.rotations_j),
-            ghost_bad=ghost_bad_from_json(evaluation_json),
+            ghost_wxyzs=rotation_to_wxyz(spec.poses.rotations_j[ghosts]),
+            ghost_bad=ghost_bad_from_json(evaluation_json)[ghosts],
             p2_arc_j=None if intervals is None else geometry.p2_arc_j,
             p3_patch=None
             if intervals is None
@@ -279,7 +296,8 @@ class DesignComputer:
             return None
         key = (spec.alpha, spec.beta1, spec.beta2, np.asarray(intervals).tobytes())
         if not compute:
-            hit = self._cache.get("coverage")
+            with self._cache_lock:
+                hit = self._cache.get("coverage")
             return hit[1] if hit is not None and hit[0] == key else COVERAGE_PENDING
         return self._cached(
             "coverage",
@@ -306,6 +324,14 @@ def curve_from_sweep_json(sweep_json: dict[str, Any]) -> Curve:
         feasible,
         None if best is None else best["alpha_deg"],
     )
+
+
+def ghost_indices(n_poses: int) -> NDArray[np.int64]:
+    """Poses drawn as ghost arms: all of them, or ``MAX_GHOSTS`` evenly spread over a large
+    set (a 3,000-pose region would be millions of triangles in the browser)."""
+    if n_poses <= MAX_GHOSTS:
+        return np.arange(n_poses)
+    return np.unique(np.linspace(0, n_poses - 1, MAX_GHOSTS).round().astype(np.int64))
 
 
 def ghost_bad_from_json(evaluation_json: dict[str, Any]) -> NDArray[np.bool_]:

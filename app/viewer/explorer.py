@@ -12,7 +12,7 @@ Issue 4, items 2-4. Data flow:
    flag marks those echoes and the callbacks ignore them, so there is no feedback loop.
 3. One :class:`~app.viewer.worker.LatestValueWorker` thread recomputes the newest design
    and pose only (latest value wins), updates the scene in place and the readout, then the
-   slower ADL coverage unless newer work is waiting.
+   slower ADL coverage once no newer event followed for ``COVERAGE_DEBOUNCE_S``.
 
 The GUI and the scene are server-wide (``server.gui``/``server.scene``): every browser shows
 the same design, and viser replays the current state to a browser that (re)connects.
@@ -36,7 +36,7 @@ from yanarm_core.design_spec import DesignSpec, design_spec_to_json
 from yanarm_core.indicator import MODES, RANGE_MEASURES, SPREADS
 from yanarm_core.mechanism import forward_kinematics
 from yanarm_core.mount import DEFAULT_BETA_RANGE_DEG, beta_grid, optimise_mount
-from yanarm_core.poses import PRESETS, pose_set_from_bytes
+from yanarm_core.poses import PRESETS, REGIONS, pose_set_from_bytes
 from yanarm_core.report.mount import mount_to_json
 from yanarm_core.sweep import alpha_grid, sweep_alpha
 
@@ -45,11 +45,14 @@ from .compute import DesignComputer, DesignView, design_options, indicator_optio
 from .controls import FILE_POSE_SET, Controls, build_controls
 from .export import ZIP_FILE, export_files, zip_bytes
 from .mount_map import blank_map, jl_map_image
-from .readout import COVERAGE_PENDING, readout_markdown
+from .readout import COVERAGE_PENDING, error_markdown, readout_markdown
 from .scene import ExplorerScene, Mesh
 from .state import SharedDesign
 from .worker import LatestValueWorker
 
+#: The ADL coverage (about 10 ms) is computed once no new event came for this long (s), so
+#: a drag at 20 events/s never waits for it (the readout says "computing ..." meanwhile).
+COVERAGE_DEBOUNCE_S = 0.12
 #: "optimise alpha" refines the curve's best alpha on this finer grid (deg): +-1 sample.
 REFINE_ALPHA_STEP_DEG = 0.01
 #: First camera: in front of and to the right of the person, looking at the right shoulder.
@@ -118,7 +121,7 @@ class Explorer:
         empty = np.zeros(2)
         self.controls: Controls = build_controls(
             server,
-            presets=PRESETS,
+            presets=PRESETS + REGIONS,
             modes=MODES,
             spreads=SPREADS,
             range_measures=RANGE_MEASURES,
@@ -299,8 +302,13 @@ class Explorer:
         with self._theta_lock:
             theta = self._theta.copy()
             events, self._events = self._events, []
-        view = self._computer.compute(spec, theta)
         c = self.controls
+        try:
+            view = self._computer.compute(spec, theta)
+        except ValueError as exc:  # a valid spec the core cannot evaluate (e.g. pose count)
+            c.readout.content = error_markdown(str(exc))
+            c.status.content = f"**Not shown:** {exc}"
+            return
         self.scene.update(view.frame)
         cached = self._computer.coverage_json(spec, view.intervals, compute=False)
         with self.server.atomic():
@@ -319,7 +327,7 @@ class Explorer:
         done = time.perf_counter()
         self.latencies_ms.extend((done - t) * 1e3 for t in events)
         self.latest = view
-        if cached != COVERAGE_PENDING or self._worker.has_pending():
+        if cached != COVERAGE_PENDING or self._worker.wait_pending(COVERAGE_DEBOUNCE_S):
             return  # coverage known, or newer work first (it would be stale at once)
         coverage_json = self._computer.coverage_json(spec, view.intervals)
         c.readout.content = readout_markdown(

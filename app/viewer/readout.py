@@ -12,6 +12,9 @@ from __future__ import annotations
 
 from typing import Any
 
+#: Per-pose lists (margins, names) show at most this many entries, then "... (N poses)".
+MAX_LISTED = 12
+
 #: Shown while the coverage of the current design is being computed.
 COVERAGE_PENDING = "computing ..."
 
@@ -24,10 +27,22 @@ def _interval(iv: list[float]) -> str:
     return f"[{_deg(iv[0])}, {_deg(iv[1])}]"
 
 
+def _listed(items: list[str], sep: str) -> str:
+    if len(items) <= MAX_LISTED:
+        return sep.join(items)
+    return sep.join(items[:MAX_LISTED]) + f"{sep}... ({len(items)} poses)"
+
+
 def ar_op_text(evaluation_json: dict[str, Any]) -> str:
     """``"432.84 deg"`` or ``"infeasible"``: the AR_op cell (two decimals)."""
     best = evaluation_json["best"]
     return "infeasible" if best is None else f"{best['ar_op_deg']:.2f} deg"
+
+
+def error_markdown(message: str) -> str:
+    """The readout of a design the core refuses to evaluate (e.g. too many poses for the
+    paper mode): the reason instead of numbers."""
+    return f"| quantity | value |\n|---|---|\n| AR_op | not computed |\n\n**{message}**"
 
 
 def readout_markdown(
@@ -63,12 +78,12 @@ def readout_markdown(
         ]
     rows.append(("mode, range", f"{ev['mode']}, {ev['range_measure']}"))
     if ev["unreachable"]:
-        rows.append(("unreachable", "; ".join(names[i] for i in ev["unreachable"])))
+        rows.append(("unreachable", _listed([names[i] for i in ev["unreachable"]], "; ")))
     margins = []
     for k, pose in enumerate(ev["ik"]):
         m = pose["singularity_margin_deg"]
         margins.append(_deg(m[best["branches"][k]] if best is not None else max(m)))
-    rows.append(("singularity margins (deg)", " ".join(margins)))
+    rows.append(("singularity margins (deg)", _listed(margins, " ")))
     if clearance_json is not None:
         rows.append(("JL", f"{clearance_json['jl_m'] * 1e3:.1f} mm ({clearance_json['jl_link']})"))
     elif best is not None:
@@ -86,5 +101,5 @@ def readout_markdown(
     lines = ["| quantity | value |", "|---|---|"]
     lines += [f"| {k} | {v} |" for k, v in rows]
     lines.append("")
-    lines.append("Target poses: " + "; ".join(f"{k + 1}. {n}" for k, n in enumerate(names)))
+    lines.append("Target poses: " + _listed([f"{k + 1}. {n}" for k, n in enumerate(names)], "; "))
     return "\n".join(lines)

@@ -55,6 +55,17 @@ class LatestValueWorker(Generic[T]):
         with self._cond:
             return self._pending is not _NOTHING
 
+    def wait_pending(self, timeout: float) -> bool:
+        """Block up to ``timeout`` (s) for a new value; True if one arrived (or closing).
+
+        Called from ``compute`` to debounce optional work: do it only when no new request
+        follows within ``timeout``.
+        """
+        with self._cond:
+            return self._cond.wait_for(
+                lambda: self._closed or self._pending is not _NOTHING, timeout=timeout
+            )
+
     def wait_idle(self, timeout: float | None = None) -> bool:
         """Block until nothing is pending or computing; False if ``timeout`` (s) ran out."""
         with self._cond:

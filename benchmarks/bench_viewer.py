@@ -1,0 +1,235 @@
+"""Benchmark: slider event to scene updated, while dragging alpha at 20 events/s.
+
+Issue 4, item 8: default design with JL, p95 <= 30 ms. A real viser server runs the real
+explorer (default body and its clearance field); a websocket client speaks viser's protocol
+like a browser does (without rendering): it sends the alpha slider's ``GuiUpdateMessage``
+20 times a second and reads the server's frames. Three latencies per event:
+
+- ``server``: from the GUI callback (the event on the server) to the scene update flushed
+  (``Explorer.latencies_ms``), the issue's figure;
+- ``wire``: from the client sending the event to it receiving the link's new vertices
+  (loopback websocket both ways, zstd frames decoded);
+
+and baselines measured in the same run, on the same alphas, without viser:
+
+- ``core evaluate``: the bare ``evaluate_design`` (IK + AR_op);
+- ``explorer compute``: ``DesignComputer.compute`` (evaluation, geometry, JL, frame);
+- ``scene update``: ``ExplorerScene.update`` of a precomputed frame (in-place handles).
+
+Run: ``python benchmarks/bench_viewer.py [--events 200] [--rate 20]``. Prints a table of
+medians (p50) and 95th percentiles in milliseconds and each p50 as a ratio to the core
+evaluation's p50.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import io
+import math
+import statistics
+import threading
+import time
+
+import msgspec
+import numpy as np
+import viser
+import websockets
+import zstandard
+
+from app.viewer import Explorer, SharedDesign
+from app.viewer.compute import DesignComputer
+from yanarm_core.body import default_body
+from yanarm_core.clearance import clearance_field
+from yanarm_core.design_spec import default_design
+from yanarm_core.evaluate import evaluate_design
+
+#: viser's websocket subprotocol (PLATFORM-NOTES sec. 2).
+SUBPROTOCOL = "viser-v1.1.1"
+#: The scene node whose update marks "scene updated" on the wire (it changes with alpha).
+MARKER_NODE = "/mechanism/link1"
+
+
+def percentile(values: list[float], q: float) -> float:
+    return float(np.percentile(np.asarray(values), q))
+
+
+def drag_alphas(n: int) -> list[float]:
+    """A drag back and forth over 62..82 deg in 0.1 deg steps (the slider's step)."""
+    k = np.arange(n)
+    return list(np.round(72.0 + 10.0 * np.sin(2 * math.pi * k / 100.0), 1))
+
+
+def decode_frame(frame: bytes) -> list[dict]:
+    """The messages of one server frame (8-byte lengths, zstd msgpack; viser's infra)."""
+    inner_len = int.from_bytes(frame[:8], "little")
+    compressed_len = int.from_bytes(frame[8:16], "little")
+    inner = zstandard.ZstdDecompressor().decompress(
+        frame[16 : 16 + compressed_len], max_output_size=inner_len
+    )
+    return msgspec.msgpack.decode(inner)["messages"]
+
+
+class SliderClient:
+    """A websocket client on its own thread and event loop, sending slider events."""
+
+    def __init__(self, port: int) -> None:
+        self.url = f"ws://127.0.0.1:{port}"
+        self.loop = asyncio.new_event_loop()
+        self.marker_times: list[float] = []
+        self.connected = threading.Event()
+        self._ws = None
+        self._thread = threading.Thread(target=self.loop.run_forever, daemon=True)
+        self._thread.start()
+        asyncio.run_coroutine_threadsafe(self._connect(), self.loop).result(30)
+
+    async def _connect(self) -> None:
+        self._ws = await websockets.connect(
+            self.url, subprotocols=[SUBPROTOCOL], max_size=None, compression=None
+        )
+        self._reader = asyncio.create_task(self._read())
+        # viser counts a client as connected after its first camera message (as a browser).
+        await self._ws.send(
+            msgspec.msgpack.encode(
+                {
+                    "type": "ViewerCameraMessage",
+                    "wxyz": (1.0, 0.0, 0.0, 0.0),
+                    "position": (-0.62, -0.78, 0.28),
+                    "fov": 1.3,
+                    "near": 0.01,
+                    "far": 100.0,
+                    "image_height": 800,
+                    "image_width": 1200,
+                    "look_at": (0.06, 0.0, -0.08),
+                    "up_direction": (0.0, 0.0, 1.0),
+                }
+            )
+        )
+
+    async def _read(self) -> None:
+        async for frame in self._ws:
+            now = time.perf_counter()
+            if not isinstance(frame, bytes):
+                continue
+            self.connected.set()
+            for m in decode_frame(frame):
+                if (
+                    m.get("type") == "SceneNodeUpdateMessage"
+                    and m.get("name") == MARKER_NODE
+                    and "vertices" in m.get("updates", {})
+                ):
+                    self.marker_times.append(now)
+
+    def send_value(self, uuid: str, value: float) -> float:
+        payload = msgspec.msgpack.encode(
+            {"type": "GuiUpdateMessage", "uuid": uuid, "updates": {"value": value}}
+        )
+        sent = time.perf_counter()
+        asyncio.run_coroutine_threadsafe(self._ws.send(payload), self.loop).result(10)
+        return sent
+
+    def close(self) -> None:
+        asyncio.run_coroutine_threadsafe(self._ws.close(), self.loop).result(10)
+        self.loop.call_soon_threadsafe(self.loop.stop)
+
+
+def wire_latencies(sent: list[float], received: list[float]) -> list[float]:
+    """Per event: time to the first marker update received after it was sent."""
+    out = []
+    r = np.asarray(sorted(received))
+    for t in sent:
+        k = int(np.searchsorted(r, t))
+        if k < len(r):
+            out.append((r[k] - t) * 1e3)
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--events", type=int, default=200, help="slider events (default 200)")
+    parser.add_argument("--rate", type=float, default=20.0, help="events per second (20)")
+    args = parser.parse_args()
+
+    body = default_body()
+    field = clearance_field(body)
+    spec0 = default_design()
+    alphas = drag_alphas(args.events)
+
+    # Baselines, same run, same alphas.
+    core, compute, scene_ms = [], [], []
+    computer = DesignComputer(body, field)
+    for a in alphas:
+        t0 = time.perf_counter()
+        evaluate_design(math.radians(a), spec0.poses)
+        core.append((time.perf_counter() - t0) * 1e3)
+    for a in alphas:
+        spec = spec0.replace(alpha=math.radians(a))
+        t0 = time.perf_counter()
+        computer.compute(spec, np.zeros(3))
+        compute.append((time.perf_counter() - t0) * 1e3)
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    explorer = Explorer(server, SharedDesign(spec0), body, field)
+    explorer.wait_idle(60)
+    frames = [
+        computer.compute(spec0.replace(alpha=math.radians(a)), np.zeros(3)).frame
+        for a in alphas[:50]
+    ]
+    for frame in frames:
+        t0 = time.perf_counter()
+        explorer.scene.update(frame)
+        scene_ms.append((time.perf_counter() - t0) * 1e3)
+
+    client = SliderClient(server.get_port())
+    client.connected.wait(30)
+    deadline = time.monotonic() + 30
+    while not server.get_clients() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.0)  # let the initial state arrive
+    explorer.latencies_ms.clear()
+    client.marker_times.clear()
+    uuid = explorer.controls.alpha._impl.uuid  # the DOM id the browser uses, too
+    sent = []
+    period = 1.0 / args.rate
+    start = time.perf_counter()
+    for k, a in enumerate(alphas):
+        target = start + k * period
+        while time.perf_counter() < target:
+            time.sleep(min(0.002, max(0.0, target - time.perf_counter())))
+        sent.append(client.send_value(uuid, float(a)))
+    time.sleep(0.5)
+    explorer.wait_idle(30)
+    time.sleep(0.3)
+    server_ms = list(explorer.latencies_ms)
+    wire_ms = wire_latencies(sent, client.marker_times)
+    final_ok = abs(math.degrees(explorer.shared.get().alpha) - alphas[-1]) < 1e-9
+    client.close()
+    explorer.close()
+    with contextlib.redirect_stdout(io.StringIO()):
+        server.stop()
+
+    base = statistics.median(core)
+    rows = [
+        ("core evaluate (baseline)", core),
+        ("explorer compute (no viser)", compute),
+        ("scene update (in place)", scene_ms),
+        ("slider event -> scene, server", server_ms),
+        ("slider event -> scene, wire", wire_ms),
+    ]
+    print(
+        f"bench_viewer: {args.events} alpha events at {args.rate:g}/s, default design with JL "
+        f"(aaos, body default); renders {explorer._worker.computed}, final alpha shown: {final_ok}"
+    )
+    print(f"{'measure':<32} {'n':>5} {'p50 ms':>8} {'p95 ms':>8} {'p50 / core':>11}")
+    for name, values in rows:
+        p50 = statistics.median(values)
+        print(
+            f"{name:<32} {len(values):>5} {p50:>8.2f} {percentile(values, 95):>8.2f} "
+            f"{p50 / base:>11.1f}"
+        )
+
+
+if __name__ == "__main__":
+    main()
