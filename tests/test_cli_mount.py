@@ -104,3 +104,16 @@ def test_millimetre_body_exits_2(capsys, tmp_path):
     m.export(path)
     code, _, err = run(capsys, "--body", str(path))
     assert code == 2 and "millimetres" in err
+
+
+def test_default_mount_search_agrees_with_trimesh_at_its_closest_points(capsys):
+    """The issue's done-criterion: the default grid and body, exact distance within 2 mm."""
+    code, out, err = run(capsys, "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert len(data["beta1_deg"]) == len(data["beta2_deg"]) == 91
+    best = data["best"]
+    mech, body_pt = np.array(best["jl_points_m"])
+    exact = -trimesh.proximity.signed_distance(default_body().obstacle, mech[None])[0]
+    assert abs(exact - best["jl_m"]) <= 2e-3
+    assert abs(np.linalg.norm(mech - body_pt) - abs(best["jl_m"])) <= 1e-3

@@ -185,3 +185,11 @@ def test_bad_input(field, kwargs, message):
     args = {"beta1_grid": G1, "beta2_grid": G2} | kwargs
     with pytest.raises(ValueError, match=message):
         optimise_mount(ALPHA, POSES, field=field, **args)
+
+
+def test_consistent_mode_admits_fewer_combinations(result, field):
+    c = optimise_mount(ALPHA, POSES, beta1_grid=G1, beta2_grid=G2, field=field, mode="consistent")
+    assert c.mode == "consistent"
+    assert not np.any(c.feasible & ~result.feasible)
+    both = c.feasible & result.feasible
+    assert np.all(c.ar_op[both] >= result.ar_op[both] - 1e-12)

@@ -30,7 +30,8 @@ from .so3 import Array
 from .tolerances import AR_OP_TIE_TOL, JL_TIE_TOL
 from .validation import check_alpha, check_choice, check_count, check_finite
 
-#: Most mounts in one grid (the HTTP API's limit too): 100,000 mounts take about a minute.
+#: Most mounts in one grid (the HTTP API's limit too): about 12 times the default grid's
+#: time (benchmarks/bench_clearance.py), so well under a minute.
 MAX_MOUNTS = 100_000
 #: Default grid (deg): -90..90 in 2 deg steps for both angles, 91 x 91 mounts.
 DEFAULT_BETA_RANGE_DEG = (-90.0, 90.0, 2.0)

@@ -29,6 +29,7 @@ import tempfile
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import trimesh
@@ -38,6 +39,9 @@ from scipy.spatial import cKDTree
 
 from .so3 import Array
 from .validation import check_finite
+
+if TYPE_CHECKING:  # body imports mesh_io only; the annotation needs no import at run time
+    from .body import BodyModel
 
 #: Half side (m) of the grid cube centred on the shoulder: link radii up to 0.2 m plus
 #: their tube and a margin fit inside.
@@ -330,7 +334,7 @@ _MAX_FIELDS = 4
 
 
 def clearance_field(
-    body: object,
+    body: BodyModel,
     cache_dir: str | Path | None = None,
     *,
     half_extent: float = SDF_HALF_EXTENT_M,
@@ -340,14 +344,14 @@ def clearance_field(
 
     Fields are also kept in process (a few), keyed like the disk cache.
     """
-    mesh = body.obstacle  # type: ignore[attr-defined]
+    mesh = body.obstacle
     directory = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    key = (body.content_hash, str(directory), float(half_extent), int(resolution))  # type: ignore[attr-defined]
+    key = (body.content_hash, str(directory), float(half_extent), int(resolution))
     if key in _FIELDS:
         return _FIELDS[key]
     grid, _ = cached_sdf_grid(
         mesh,
-        body.content_hash,  # type: ignore[attr-defined]
+        body.content_hash,
         cache_dir=directory,
         half_extent=half_extent,
         resolution=resolution,
