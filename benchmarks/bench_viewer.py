@@ -8,7 +8,7 @@ like a browser does (without rendering): it sends the alpha slider's ``GuiUpdate
 - ``server``: from the GUI callback (the event on the server) to the scene update flushed
   (``Explorer.latencies_ms``), the issue's figure;
 - ``wire``: from the client sending the event to it receiving the link's new vertices
-  (loopback websocket both ways, zstd frames decoded);
+  (loopback websocket both ways, zstd frames decoded; the client is another process);
 
 and baselines measured in the same run, on the same alphas, without viser:
 
@@ -28,8 +28,8 @@ import asyncio
 import contextlib
 import io
 import math
+import multiprocessing
 import statistics
-import threading
 import time
 
 import msgspec
@@ -71,67 +71,62 @@ def decode_frame(frame: bytes) -> list[dict]:
     return msgspec.msgpack.decode(inner)["messages"]
 
 
-class SliderClient:
-    """A websocket client on its own thread and event loop, sending slider events."""
+CAMERA_MESSAGE = {
+    "type": "ViewerCameraMessage",
+    "wxyz": (1.0, 0.0, 0.0, 0.0),
+    "position": (-0.62, -0.78, 0.28),
+    "fov": 1.3,
+    "near": 0.01,
+    "far": 100.0,
+    "image_height": 800,
+    "image_width": 1200,
+    "look_at": (0.06, 0.0, -0.08),
+    "up_direction": (0.0, 0.0, 1.0),
+}
 
-    def __init__(self, port: int) -> None:
-        self.url = f"ws://127.0.0.1:{port}"
-        self.loop = asyncio.new_event_loop()
-        self.marker_times: list[float] = []
-        self.connected = threading.Event()
-        self._ws = None
-        self._thread = threading.Thread(target=self.loop.run_forever, daemon=True)
-        self._thread.start()
-        asyncio.run_coroutine_threadsafe(self._connect(), self.loop).result(30)
 
-    async def _connect(self) -> None:
-        self._ws = await websockets.connect(
-            self.url, subprotocols=[SUBPROTOCOL], max_size=None, compression=None
-        )
-        self._reader = asyncio.create_task(self._read())
+async def drag_client(port: int, uuid: str, alphas: list[float], rate: float) -> dict:
+    """Connect like a browser, drag the slider, and time the link updates received."""
+    marker_times: list[float] = []
+    sent: list[float] = []
+    async with websockets.connect(
+        f"ws://127.0.0.1:{port}", subprotocols=[SUBPROTOCOL], max_size=None, compression=None
+    ) as ws:
         # viser counts a client as connected after its first camera message (as a browser).
-        await self._ws.send(
-            msgspec.msgpack.encode(
-                {
-                    "type": "ViewerCameraMessage",
-                    "wxyz": (1.0, 0.0, 0.0, 0.0),
-                    "position": (-0.62, -0.78, 0.28),
-                    "fov": 1.3,
-                    "near": 0.01,
-                    "far": 100.0,
-                    "image_height": 800,
-                    "image_width": 1200,
-                    "look_at": (0.06, 0.0, -0.08),
-                    "up_direction": (0.0, 0.0, 1.0),
-                }
+        await ws.send(msgspec.msgpack.encode(CAMERA_MESSAGE))
+
+        async def read() -> None:
+            async for frame in ws:
+                now = time.perf_counter()
+                if not isinstance(frame, bytes):
+                    continue
+                for m in decode_frame(frame):
+                    if (
+                        m.get("type") == "SceneNodeUpdateMessage"
+                        and m.get("name") == MARKER_NODE
+                        and "vertices" in m.get("updates", {})
+                    ):
+                        marker_times.append(now)
+
+        reader = asyncio.create_task(read())
+        await asyncio.sleep(2.0)  # the initial state (body mesh and all) arrives first
+        marker_times.clear()
+        start = time.perf_counter()
+        for k, a in enumerate(alphas):
+            await asyncio.sleep(max(0.0, start + k / rate - time.perf_counter()))
+            payload = msgspec.msgpack.encode(
+                {"type": "GuiUpdateMessage", "uuid": uuid, "updates": {"value": float(a)}}
             )
-        )
+            sent.append(time.perf_counter())
+            await ws.send(payload)
+        await asyncio.sleep(1.0)
+        reader.cancel()
+    return {"sent": sent, "received": marker_times}
 
-    async def _read(self) -> None:
-        async for frame in self._ws:
-            now = time.perf_counter()
-            if not isinstance(frame, bytes):
-                continue
-            self.connected.set()
-            for m in decode_frame(frame):
-                if (
-                    m.get("type") == "SceneNodeUpdateMessage"
-                    and m.get("name") == MARKER_NODE
-                    and "vertices" in m.get("updates", {})
-                ):
-                    self.marker_times.append(now)
 
-    def send_value(self, uuid: str, value: float) -> float:
-        payload = msgspec.msgpack.encode(
-            {"type": "GuiUpdateMessage", "uuid": uuid, "updates": {"value": value}}
-        )
-        sent = time.perf_counter()
-        asyncio.run_coroutine_threadsafe(self._ws.send(payload), self.loop).result(10)
-        return sent
-
-    def close(self) -> None:
-        asyncio.run_coroutine_threadsafe(self._ws.close(), self.loop).result(10)
-        self.loop.call_soon_threadsafe(self.loop.stop)
+def client_process(port: int, uuid: str, alphas: list[float], rate: float, queue) -> None:
+    """Entry of the client process (its own interpreter: no GIL shared with the server)."""
+    queue.put(asyncio.run(drag_client(port, uuid, alphas, rate)))
 
 
 def wire_latencies(sent: list[float], received: list[float]) -> list[float]:
@@ -182,30 +177,32 @@ def main() -> None:
         explorer.scene.update(frame)
         scene_ms.append((time.perf_counter() - t0) * 1e3)
 
-    client = SliderClient(server.get_port())
-    client.connected.wait(30)
+    # The client runs in another process, as a browser would: it must not compete with the
+    # server for this interpreter's GIL.
+    ctx = multiprocessing.get_context("spawn")
+    queue = ctx.Queue()
+    uuid = explorer.controls.alpha._impl.uuid  # the DOM id the browser uses, too
+    explorer.latencies_ms.clear()
+    explorer.render_timings_ms.clear()
+    proc = ctx.Process(
+        target=client_process, args=(server.get_port(), uuid, alphas, args.rate, queue)
+    )
+    proc.start()
+    # The counters restart once the client connected and its initial state arrived.
     deadline = time.monotonic() + 30
     while not server.get_clients() and time.monotonic() < deadline:
         time.sleep(0.05)
-    time.sleep(1.0)  # let the initial state arrive
+    time.sleep(1.0)
     explorer.latencies_ms.clear()
-    client.marker_times.clear()
-    uuid = explorer.controls.alpha._impl.uuid  # the DOM id the browser uses, too
-    sent = []
-    period = 1.0 / args.rate
-    start = time.perf_counter()
-    for k, a in enumerate(alphas):
-        target = start + k * period
-        while time.perf_counter() < target:
-            time.sleep(min(0.002, max(0.0, target - time.perf_counter())))
-        sent.append(client.send_value(uuid, float(a)))
-    time.sleep(0.5)
+    explorer.render_timings_ms.clear()
+    result = queue.get(timeout=120)
+    proc.join(30)
     explorer.wait_idle(30)
-    time.sleep(0.3)
+    sent = result["sent"]
     server_ms = list(explorer.latencies_ms)
-    wire_ms = wire_latencies(sent, client.marker_times)
+    stages = list(explorer.render_timings_ms)
+    wire_ms = wire_latencies(sent, result["received"])
     final_ok = abs(math.degrees(explorer.shared.get().alpha) - alphas[-1]) < 1e-9
-    client.close()
     explorer.close()
     with contextlib.redirect_stdout(io.StringIO()):
         server.stop()
@@ -229,6 +226,10 @@ def main() -> None:
             f"{name:<32} {len(values):>5} {p50:>8.2f} {percentile(values, 95):>8.2f} "
             f"{p50 / base:>11.1f}"
         )
+    print("render stages on the server (ms): p50 / p95")
+    for key in ("queued", "compute", "assign", "flush"):
+        values = [s[key] for s in stages]
+        print(f"  {key:<10} {statistics.median(values):7.2f} / {percentile(values, 95):7.2f}")
 
 
 if __name__ == "__main__":

@@ -105,6 +105,8 @@ class Explorer:
         self._events: list[float] = []
         #: Slider-event-to-scene-flushed latencies (ms) of recent renders, for the benchmark.
         self.latencies_ms: deque[float] = deque(maxlen=10_000)
+        #: Per render (ms): queued (newest event to render start), compute, assign, flush.
+        self.render_timings_ms: deque[dict[str, float]] = deque(maxlen=10_000)
         self.latest: DesignView | None = None
         self.last_mount_json: dict[str, Any] | None = None
         self.last_export: dict[str, bytes] | None = None
@@ -298,6 +300,7 @@ class Explorer:
 
     def _render(self, _submitted: float) -> None:
         """Worker thread: compute the newest design and pose, update scene and readout."""
+        started = time.perf_counter()
         spec = self.shared.get()
         with self._theta_lock:
             theta = self._theta.copy()
@@ -309,9 +312,11 @@ class Explorer:
             c.readout.content = error_markdown(str(exc))
             c.status.content = f"**Not shown:** {exc}"
             return
-        self.scene.update(view.frame)
+        computed = time.perf_counter()
         cached = self._computer.coverage_json(spec, view.intervals, compute=False)
+        # Scene and GUI in one batch: the browser applies them together.
         with self.server.atomic():
+            self.scene.apply(view.frame)
             c.readout.content = readout_markdown(
                 view.evaluation_json,
                 coverage_json=cached,
@@ -323,8 +328,18 @@ class Explorer:
             if tuple(c.pick_pose.options) != options:
                 with self._echo():
                     c.pick_pose.options = options
+        assigned = time.perf_counter()
         self.server.flush()
         done = time.perf_counter()
+        if events:
+            self.render_timings_ms.append(
+                {
+                    "queued": (started - events[-1]) * 1e3,
+                    "compute": (computed - started) * 1e3,
+                    "assign": (assigned - computed) * 1e3,
+                    "flush": (done - assigned) * 1e3,
+                }
+            )
         self.latencies_ms.extend((done - t) * 1e3 for t in events)
         self.latest = view
         if cached != COVERAGE_PENDING or self._worker.wait_pending(COVERAGE_DEBOUNCE_S):

@@ -133,15 +133,19 @@ class ExplorerScene:
     def update(self, frame: SceneFrame) -> None:
         """Show ``frame``: one atomic batch of in-place handle updates, then flush."""
         with self._server.atomic():
-            self._update_axes(frame)
-            self._update_link("link1", frame.link1_j, frame.link1_mesh, LINK1_COLOR)
-            self._update_link("link2", frame.link2_j, frame.link2_mesh, LINK2_COLOR)
-            self._update_arm(frame.arm_wxyz)
-            self._update_ghosts(frame.ghost_wxyzs, frame.ghost_bad)
-            self._update_p2_arc(frame.p2_arc_j)
-            self._update_p3_patch(frame.p3_patch)
-            self._update_jl(frame.jl_pair_j, frame.jl_text)
+            self.apply(frame)
         self._server.flush()
+
+    def apply(self, frame: SceneFrame) -> None:
+        """Assign ``frame`` to the handles; call inside ``server.atomic()`` (then flush)."""
+        self._update_axes(frame)
+        self._update_link("link1", frame.link1_j, frame.link1_mesh, LINK1_COLOR)
+        self._update_link("link2", frame.link2_j, frame.link2_mesh, LINK2_COLOR)
+        self._update_arm(frame.arm_wxyz)
+        self._update_ghosts(frame.ghost_wxyzs, frame.ghost_bad)
+        self._update_p2_arc(frame.p2_arc_j)
+        self._update_p3_patch(frame.p3_patch)
+        self._update_jl(frame.jl_pair_j, frame.jl_text)
         self.updates += 1
 
     # Each helper: add on first use or when the topology changed, else assign in place.
