@@ -2,8 +2,9 @@
 
 ``yanarm snapshot`` and the browser tests share these steps: launch the system chromium (no
 browser download; PLATFORM-NOTES sec. 3), open the viewer page, wait until the viewer is
-connected and its readout is on the page, close viser's "software WebGL" notice, and take
-the screenshot once two consecutive frames agree (the client fades the scene in).
+connected and its readout is on the page, hide viser's "software WebGL" notice, and take
+the screenshot once the picture stops changing from frame to frame (the client fades the
+scene in, and software WebGL draws its first frames slowly).
 """
 
 from __future__ import annotations
@@ -36,14 +37,22 @@ VIEWER_QUERY = "?fixedDpr=1&hideViserLogo"
 #: The readout's first cell (viewer README: ``| AR_op | 432.84 deg |``): once it is on the
 #: page the design has been computed and sent.
 READY_CELL = re.compile(r"^\s*AR_op\s*$")
+#: viser's notification container (Mantine).
+NOTIFICATIONS_SELECTOR = ".mantine-Notifications-root"
 #: Screenshot sizes accepted (pixels).
 MIN_SIZE_PX, MAX_SIZE_PX = 64, 4096
 #: How long to wait for the page (seconds).
 PAGE_TIMEOUT_S = 30.0
-#: How long to wait for two identical frames before taking the last one (seconds).
-SETTLE_TIMEOUT_S = 8.0
-#: Pause between the frames compared while settling (seconds).
-SETTLE_INTERVAL_S = 0.25
+#: How long to wait for the picture to settle before taking the last shot (seconds).
+SETTLE_TIMEOUT_S = 30.0
+#: Animation frames between the shots compared while settling.
+SETTLE_FRAMES = 5
+#: Resolves after ``n`` more requestAnimationFrame callbacks.
+_WAIT_FRAMES_JS = """n => new Promise(done => {
+  let k = 0;
+  const tick = () => (++k >= n ? done() : requestAnimationFrame(tick));
+  requestAnimationFrame(tick);
+})"""
 
 
 def chromium_path() -> str | None:
@@ -76,7 +85,7 @@ def open_viewer(page: Page, base_url: str, timeout_s: float = PAGE_TIMEOUT_S) ->
     page.goto(viewer_url(base_url), timeout=timeout_s * 1000)
     page.wait_for_selector("canvas", timeout=timeout_s * 1000)
     readout_cell(page).wait_for(state="attached", timeout=timeout_s * 1000)
-    dismiss_notifications(page)
+    hide_notifications(page)
 
 
 def readout_cell(page: Page) -> Locator:
@@ -89,21 +98,32 @@ def readout_ar_op(page: Page) -> str:
     return readout_cell(page).evaluate("cell => cell.nextElementSibling.textContent").strip()
 
 
-def dismiss_notifications(page: Page) -> None:
-    """Close the client's notices (it always warns about software WebGL headless)."""
-    buttons = page.locator(".mantine-Notification-closeButton")
-    for _ in range(buttons.count()):
-        buttons.first.click()
+def hide_notifications(page: Page) -> None:
+    """Hide the client's notices (headless it always warns about software WebGL).
+
+    A style rule rather than clicks on the close buttons: the notices slide in after a
+    delay, and clicking them waits for their animation (seconds per notice).
+    """
+    page.add_style_tag(content=f"{NOTIFICATIONS_SELECTOR} {{ display: none !important; }}")
 
 
-def settled_screenshot(
-    page: Page, timeout_s: float = SETTLE_TIMEOUT_S, interval_s: float = SETTLE_INTERVAL_S
-) -> bytes:
-    """A PNG of the page once two consecutive frames are identical (or at the timeout)."""
+def wait_frames(page: Page, frames: int) -> None:
+    """Block until the page has drawn ``frames`` more animation frames."""
+    page.evaluate(_WAIT_FRAMES_JS, frames)
+
+
+def settled_screenshot(page: Page, timeout_s: float = SETTLE_TIMEOUT_S) -> bytes:
+    """A PNG of the page once two shots :data:`SETTLE_FRAMES` frames apart are identical.
+
+    Counting frames rather than seconds: in software WebGL the first frames take seconds
+    (shader compilation, the body mesh upload) and show the scene washed out while it fades
+    in, and until a new frame is drawn two screenshots are trivially identical.
+    """
     deadline = time.monotonic() + timeout_s
+    wait_frames(page, SETTLE_FRAMES)
     previous = page.screenshot()
     while time.monotonic() < deadline:
-        time.sleep(interval_s)
+        wait_frames(page, SETTLE_FRAMES)
         current = page.screenshot()
         if current == previous:
             return current

@@ -1,0 +1,86 @@
+"""Browser test harness: Debian's chromium through Playwright, one browser per session.
+
+Without chromium the browser tests skip, unless ``YANARM_REQUIRE_BROWSER=1`` (set by CI),
+where they fail: CI must not pass by skipping them. Each test gets fresh pages on the
+session's web server (``tests/conftest.py``), all closed after the test.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Iterator
+
+import httpx
+import pytest
+
+from app.snapshot import chromium_path, launch_chromium, open_viewer, readout_ar_op
+from app.web import BackgroundServer
+
+#: Set to 1 where the browser tests must run (CI): a missing chromium is then a failure.
+REQUIRE_BROWSER_ENV = "YANARM_REQUIRE_BROWSER"
+#: How long a page may take to show a change of the shared design (seconds).
+UPDATE_TIMEOUT_S = 20.0
+#: Viewport of every test page (pixels); the image snapshots are taken at this size.
+VIEWPORT = {"width": 880, "height": 560}
+
+
+@pytest.fixture(scope="session")
+def browser() -> Iterator[object]:
+    """One headless chromium for the session (skip or fail without it, see module doc)."""
+    if chromium_path() is None:
+        message = "Debian's chromium is not installed (apt-get install chromium)"
+        if os.environ.get(REQUIRE_BROWSER_ENV) == "1":
+            pytest.fail(f"{message}, and {REQUIRE_BROWSER_ENV}=1 requires the browser tests")
+        pytest.skip(message)
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright:
+        chromium = launch_chromium(playwright)
+        yield chromium
+        chromium.close()
+
+
+@pytest.fixture(scope="session")
+def viewer_pages(browser, web_server: BackgroundServer) -> Iterator[Callable[[str], object]]:
+    """``viewer_pages(name)`` -> the session's page of that name, opened on first use.
+
+    Pages live for the session: in software WebGL a new page spends seconds compiling shaders
+    and uploading the body before its first frame, so tests share them. Each page has its
+    own browser context (no shared storage), like separate users.
+    """
+    pages: dict[str, tuple[object, object]] = {}
+
+    def get(name: str) -> object:
+        if name not in pages:
+            context = browser.new_context(viewport=VIEWPORT)
+            page = context.new_page()
+            open_viewer(page, web_server.url)
+            pages[name] = (context, page)
+        return pages[name][1]
+
+    yield get
+    for context, _ in pages.values():
+        context.close()
+
+
+def _showing_default_design(page, api: httpx.Client) -> object:
+    best = api.post("/api/evaluate", json={}).json()["best"]
+    expected = f"{best['ar_op_deg']:.2f} deg"
+    deadline = time.monotonic() + UPDATE_TIMEOUT_S
+    while readout_ar_op(page) != expected and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert readout_ar_op(page) == expected, "the page did not follow the design reset"
+    return page
+
+
+@pytest.fixture
+def viewer(viewer_pages, default_shared_design, api: httpx.Client) -> object:
+    """The session's first viewer page, showing the default design (reset for this test)."""
+    return _showing_default_design(viewer_pages("first"), api)
+
+
+@pytest.fixture
+def second_viewer(viewer_pages, default_shared_design, api: httpx.Client) -> object:
+    """A second page, as a second reviewer in another browser would have it."""
+    return _showing_default_design(viewer_pages("second"), api)

@@ -1,0 +1,147 @@
+"""The explorer in a real headless chromium, on the real one-origin server.
+
+The page loads through the websocket proxy, the canvas shows the body, moving the alpha
+slider with the mouse changes the AR_op readout (to the API's own number) and the scene, two
+pages stay in sync, ``PUT /api/design`` moves every page, a reload shows the current design,
+and the default view matches the image snapshot under ``tests/snapshots/``.
+
+Refresh the snapshots with ``YANARM_UPDATE_SNAPSHOTS=1 pytest tests/browser`` after a change
+to the scene that is meant to change the picture (and look at the new PNGs before committing).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import httpx
+import numpy as np
+import pytest
+
+from app.snapshot import open_viewer, readout_ar_op, settled_screenshot
+from app.viewer.controls import ALPHA_LABEL
+from app.web import _start_viser
+
+from .viewer_page import (
+    differing_fraction,
+    drag_slider,
+    png_array,
+    scene_clip,
+    slider_value,
+    wait_for_ar_op,
+    wait_until,
+)
+
+pytestmark = pytest.mark.browser
+
+SNAPSHOT_DIR = Path(__file__).resolve().parent.parent / "snapshots"
+UPDATE_ENV = "YANARM_UPDATE_SNAPSHOTS"
+#: The scene changes visibly when at least this share of its pixels changes (a link arc and
+#: a patch moving cover far more; rasteriser noise between two frames is ~0).
+SCENE_CHANGED_FRACTION = 0.002
+#: An image matches its snapshot when at most this share of pixels differs by more than the
+#: pixel tolerance (software rendering is deterministic here; the margin absorbs anti-aliasing).
+SNAPSHOT_MAX_DIFFERING = 0.01
+#: Warm (skin-tone) pixels in the scene: the body's colour over the white background.
+WARM_MIN_RED_MINUS_BLUE = 25
+
+
+def _api_ar_op(api: httpx.Client, alpha_deg: float) -> str:
+    best = api.post("/api/evaluate", json={"alpha_deg": alpha_deg}).json()["best"]
+    return "infeasible" if best is None else f"{best['ar_op_deg']:.2f} deg"
+
+
+def _region(clip: dict) -> tuple[slice, slice]:
+    return np.s_[: int(clip["height"]), : int(clip["width"])]
+
+
+def _warm_fraction(pixels: np.ndarray) -> float:
+    rgb = pixels.astype(np.int16)
+    warm = (rgb[..., 0] - rgb[..., 2] > WARM_MIN_RED_MINUS_BLUE) & (rgb[..., 0] > 120)
+    return float(warm.mean())
+
+
+def test_page_loads_through_the_proxy_and_connects(viewer, api: httpx.Client) -> None:
+    page = viewer
+    assert page.title() == "Viser"
+    assert page.locator("canvas").count() >= 1
+    assert wait_until(lambda: api.get("/api/health").json()["viewers"] >= 1)
+    assert readout_ar_op(page) == _api_ar_op(api, 72.0)
+
+
+def test_canvas_shows_the_body_compared_with_a_blank_scene(viewer, browser) -> None:
+    page = viewer
+    shown = png_array(settled_screenshot(page))
+    blank_server = _start_viser(0)  # the same client with an empty scene: the blank page
+    try:
+        blank_page = browser.new_page(viewport=page.viewport_size)
+        blank_page.goto(f"http://127.0.0.1:{blank_server.get_port()}/?fixedDpr=1&hideViserLogo")
+        blank_page.wait_for_selector("canvas")
+        wait_until(lambda: len(blank_server.get_clients()) > 0)
+        blank = png_array(settled_screenshot(blank_page))
+        blank_page.close()
+    finally:
+        blank_server.stop()
+    region = _region(scene_clip(page))
+    assert _warm_fraction(blank[region]) < 0.005  # only the small world-axes gizmo
+    assert _warm_fraction(shown[region]) > 0.02  # the translucent body fills part of the view
+    assert differing_fraction(shown[region], blank[region]) > 0.05
+
+
+def test_dragging_alpha_changes_the_readout_and_the_scene(viewer, api: httpx.Client) -> None:
+    page = viewer
+    clip = scene_clip(page)
+    before = png_array(settled_screenshot(page))[_region(clip)]
+    assert readout_ar_op(page) == _api_ar_op(api, 72.0)
+    drag_slider(page, ALPHA_LABEL, 0.62)
+    assert wait_until(lambda: api.get("/api/design").json()["alpha_deg"] != 72.0)
+    alpha = api.get("/api/design").json()["alpha_deg"]
+    assert slider_value(page, ALPHA_LABEL) == pytest.approx(alpha)
+    assert 100 < alpha < 125  # 62 % of 1..179
+    expected = _api_ar_op(api, alpha)
+    assert wait_for_ar_op(page, expected) == expected
+    after = png_array(settled_screenshot(page))[_region(clip)]
+    assert differing_fraction(after, before) > SCENE_CHANGED_FRACTION
+
+
+def test_two_pages_stay_in_sync_and_put_moves_both(
+    viewer, second_viewer, api: httpx.Client
+) -> None:
+    first, second = viewer, second_viewer
+    drag_slider(first, ALPHA_LABEL, 0.3)
+    assert wait_until(lambda: api.get("/api/design").json()["alpha_deg"] != 72.0)
+    alpha = api.get("/api/design").json()["alpha_deg"]
+    expected = _api_ar_op(api, alpha)
+    assert wait_until(lambda: slider_value(second, ALPHA_LABEL) == pytest.approx(alpha))
+    assert wait_for_ar_op(second, expected) == expected
+    assert readout_ar_op(first) == expected
+
+    assert api.put("/api/design", json={"alpha_deg": 101.5}).status_code == 200
+    expected = _api_ar_op(api, 101.5)
+    for page in (first, second):
+        assert wait_until(lambda page=page: slider_value(page, ALPHA_LABEL) == 101.5)
+        assert wait_for_ar_op(page, expected) == expected
+
+
+def test_a_reload_shows_the_current_design(viewer, api: httpx.Client, web_server) -> None:
+    page = viewer
+    assert api.put("/api/design", json={"alpha_deg": 95.0, "preset": "adl-namdari"}).is_success
+    body = api.post("/api/evaluate", json={"alpha_deg": 95.0, "preset": "adl-namdari"}).json()
+    expected = f"{body['best']['ar_op_deg']:.2f} deg"
+    open_viewer(page, web_server.url)  # a fresh load of the page
+    assert slider_value(page, ALPHA_LABEL) == 95.0
+    assert wait_for_ar_op(page, expected) == expected
+
+
+def test_default_view_matches_the_snapshot(viewer) -> None:
+    png = settled_screenshot(viewer)
+    path = SNAPSHOT_DIR / "default-design.png"
+    if os.environ.get(UPDATE_ENV) == "1":
+        SNAPSHOT_DIR.mkdir(exist_ok=True)
+        path.write_bytes(png)
+        pytest.skip(f"{UPDATE_ENV}=1: wrote {path.name}")
+    assert path.exists(), f"{path.name} is missing; run with {UPDATE_ENV}=1 to create it"
+    shot = png_array(png)
+    reference = png_array(path.read_bytes())
+    assert shot.shape == reference.shape
+    assert differing_fraction(shot, reference) <= SNAPSHOT_MAX_DIFFERING

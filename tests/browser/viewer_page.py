@@ -1,0 +1,87 @@
+"""What the browser tests do on the viewer page: find controls by label, move them with the
+mouse, read the readout, and compare screenshots as pixel arrays.
+
+The DOM hooks are viser's (PLATFORM-NOTES sec. 2): a control's ``<label for=UUID>`` names the
+element whose ``id`` is UUID; a slider's thumb is ``.mantine-Slider-thumb`` with
+``aria-valuenow``. Labels are the viewer's (``app/viewer/controls.py``).
+"""
+
+from __future__ import annotations
+
+import io
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from PIL import Image
+
+from app.snapshot import readout_ar_op
+
+#: How long the page may take to show a change made elsewhere (seconds).
+UPDATE_TIMEOUT_S = 15.0
+#: A pixel differs when any channel differs by more than this (0-255): above the dithering of
+#: the software rasteriser, below any real change of colour.
+PIXEL_TOLERANCE = 24
+
+
+def control(page: Any, label: str) -> Any:
+    """The element viser labels ``label`` (a slider root, an input, a select)."""
+    uuid = page.locator("label").filter(has_text=label).first.get_attribute("for")
+    return page.locator(f'[id="{uuid}"]')
+
+
+def slider_value(page: Any, label: str) -> float:
+    """The slider's value as the page shows it."""
+    thumb = control(page, label).locator(".mantine-Slider-thumb")
+    return float(thumb.get_attribute("aria-valuenow"))
+
+
+def drag_slider(page: Any, label: str, fraction: float, steps: int = 12) -> None:
+    """Drag the slider's thumb with the mouse to ``fraction`` of its track, like a user."""
+    root = control(page, label)
+    root.scroll_into_view_if_needed()
+    thumb = root.locator(".mantine-Slider-thumb").bounding_box()
+    track = root.locator(".mantine-Slider-track").bounding_box()
+    y = thumb["y"] + thumb["height"] / 2
+    page.mouse.move(thumb["x"] + thumb["width"] / 2, y)
+    page.mouse.down()
+    page.mouse.move(track["x"] + fraction * track["width"], y, steps=steps)
+    page.mouse.up()
+
+
+def wait_until(condition: Callable[[], bool], timeout_s: float = UPDATE_TIMEOUT_S) -> bool:
+    """Poll ``condition`` until it holds (True) or the time is up (False)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(0.1)
+    return condition()
+
+
+def wait_for_ar_op(page: Any, expected: str, timeout_s: float = UPDATE_TIMEOUT_S) -> str:
+    """Wait until the readout shows ``expected``; return what it shows then."""
+    wait_until(lambda: readout_ar_op(page) == expected, timeout_s)
+    return readout_ar_op(page)
+
+
+def png_array(png: bytes) -> np.ndarray:
+    """``(H, W, 3)`` uint8 pixels of PNG bytes."""
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+
+
+def differing_fraction(a: np.ndarray, b: np.ndarray, tol: int = PIXEL_TOLERANCE) -> float:
+    """Share of pixels where any channel differs by more than ``tol``."""
+    if a.shape != b.shape:
+        raise ValueError(f"images: shapes differ, {a.shape} vs {b.shape}")
+    diff = np.abs(a.astype(np.int16) - b.astype(np.int16)).max(axis=-1)
+    return float(np.mean(diff > tol))
+
+
+def scene_clip(page: Any) -> dict:
+    """The part of the viewport left of viser's control panel: the 3-D scene only."""
+    size = page.viewport_size
+    panel = page.locator(".mantine-Paper-root").first.bounding_box()
+    right = panel["x"] if panel and panel["x"] > size["width"] / 3 else size["width"]
+    return {"x": 0, "y": 0, "width": right, "height": size["height"]}

@@ -1,0 +1,51 @@
+"""Shared fixtures: one real yanarm web server (uvicorn + viser + explorer) per test session.
+
+The server runs in a background thread on a free loopback port; the body's signed-distance
+grid is cached in one session folder, so it is built at most once per run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import pytest
+
+from app.settings import Settings
+from app.web import BackgroundServer
+from yanarm_core.design_spec import default_design, design_spec_to_json
+
+#: Seconds an API call may take in the tests before httpx gives up (a cold SDF build or a
+#: large request on a busy 2-core machine; no test asserts on time).
+HTTP_TIMEOUT_S = 120.0
+
+
+@pytest.fixture(scope="session")
+def sdf_cache_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One cache folder for the body's distance grid, shared by the whole session."""
+    return tmp_path_factory.mktemp("sdf-cache")
+
+
+@pytest.fixture(scope="session")
+def web_server(sdf_cache_dir: Path) -> Iterator[BackgroundServer]:
+    """The real app (viewer page, websocket proxy, API) on a free loopback port."""
+    server = BackgroundServer(Settings(port=0, cache_dir=sdf_cache_dir)).start()
+    yield server
+    server.stop()
+
+
+@pytest.fixture(scope="session")
+def api(web_server: BackgroundServer) -> Iterator[httpx.Client]:
+    """An httpx client on the session server."""
+    with httpx.Client(base_url=web_server.url, timeout=HTTP_TIMEOUT_S) as client:
+        yield client
+
+
+@pytest.fixture
+def default_shared_design(api: httpx.Client) -> dict:
+    """Put the default design back on the shared server before the test (tests change it)."""
+    design = design_spec_to_json(default_design())
+    response = api.put("/api/design", json=design)
+    assert response.status_code == 200, response.text
+    return response.json()
