@@ -172,3 +172,12 @@ def test_bad_input(kwargs, message):
     args = {"alpha": ALPHA, "intervals": PAPER_INTERVALS} | kwargs
     with pytest.raises(ValueError, match=message):
         mechanism_geometry(args.pop("alpha"), args.pop("intervals"), **args)
+
+
+def test_largest_link_radius_fits_the_distance_grid():
+    from yanarm_core.geometry import MAX_LINK_RADIUS_M
+    from yanarm_core.sdf import SDF_HALF_EXTENT_M
+
+    assert MAX_LINK_RADIUS_M < SDF_HALF_EXTENT_M
+    with pytest.raises(ValueError, match="link_radii"):
+        mechanism_geometry(ALPHA, PAPER_INTERVALS, link_radii=(0.3, 0.14))

@@ -119,3 +119,12 @@ def test_multi_part_glb_leaves_out_the_upper_arm(tmp_path):
     assert set(body.parts) == {"torso", MOVING_PART}
     assert body.obstacle.volume == pytest.approx(sphere().volume, rel=1e-5)
     assert not body.obstacle.contains([[0.0, 0.0, -0.15]])[0]
+
+
+def test_inconsistent_winding_is_refused():
+    m = sphere()
+    faces = m.faces.copy()
+    faces[0] = faces[0][::-1]  # one face turned over: still closed, no longer a manifold surface
+    bad = trimesh.Trimesh(m.vertices, faces, process=False)
+    with pytest.raises(ValueError, match="consistently wound"):
+        check_mesh(bad, "body")

@@ -34,8 +34,10 @@ from .validation import check_alpha, check_finite
 DEFAULT_LINK_RADII_M = (0.175, 0.14)
 #: Default tube radius (m) of both links: a 30 mm aluminium or carbon tube.
 DEFAULT_TUBE_RADIUS_M = 0.015
-#: Largest accepted link radius (m): the signed-distance grid covers a 0.25 m cube half-side.
-MAX_LINK_RADIUS_M = 0.5
+#: Largest accepted link radius (m). Every centre-line sample then lies inside the
+#: signed-distance grid's cube (``sdf.SDF_HALF_EXTENT_M`` = 0.25 m half side), where the fast
+#: lookup holds; farther points would each need the exact query.
+MAX_LINK_RADIUS_M = 0.22
 #: Sample counts along t1, t2 and along each link arc for the swept surfaces.
 DEFAULT_SAMPLES = (24, 24, 8)
 #: Sample counts per direction are limited to this (memory of the mount grid).

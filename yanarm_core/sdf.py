@@ -270,6 +270,9 @@ class ClearanceField:
         self.mesh = mesh
         self.grid = grid
         self.content_hash = grid.content_hash
+        # trimesh builds its face r-tree and embree scene lazily on first use; build them now
+        # so the first query is not slow and threads never race to build them.
+        _ = mesh.triangles_tree, mesh.ray
 
     def exact_query(self, points: ArrayLike) -> tuple[Array, Array]:
         """Exact signed distance (positive outside) and closest surface points, ``(*b,), (*b, 3)``.
