@@ -7,7 +7,7 @@ links are tubes: JL is the distance of their *surface*, i.e. the centre-line dis
 the tube radius.
 
 Method: the signed-distance grid (``yanarm_core.sdf``) at the centre-line samples of
-``yanarm_core.geometry.swept_points_s``; then, for one design, a local refinement in the
+``yanarm_core.geometry.swept_points_j``; then, for one design, a local refinement in the
 sweep's parameters (t1, t2, s) around the smallest sample of each link, since the true
 minimum lies between samples; last, the exact distance and closest body point at the
 refined minimum. The mount search uses the sampled minimum only (no refinement).
@@ -172,7 +172,7 @@ def design_clearance(
     d = field.signed_distance(pts)
     n_link1 = n1 * nl
     steps = 1.0 / (np.array([n1, n2, nl]) - 1)
-    # Unit parameters (u1, u2, us) of the smallest sample of each link (swept_points_s order).
+    # Unit parameters (u1, u2, us) of the smallest sample of each link (swept_points_j order).
     i1, s1 = np.unravel_index(int(np.argmin(d[:n_link1])), (n1, nl))
     j1, j2, s2 = np.unravel_index(int(np.argmin(d[n_link1:])), (n1, n2, nl))
     starts = [(0, np.array([i1, 0, s1]) * steps), (1, np.array([j1, j2, s2]) * steps)]
