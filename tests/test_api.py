@@ -15,6 +15,7 @@ import signal
 import socket
 import subprocess
 import sys
+import time
 
 import httpx
 import numpy as np
@@ -481,3 +482,66 @@ def test_serve_starts_from_a_design_file(sdf_cache_dir, tmp_path) -> None:
         proc.wait(timeout=SHUTDOWN_TIMEOUT_S)
     assert got["alpha_deg"] == pytest.approx(88.5) and got["beta2_deg"] == pytest.approx(7)
     assert got["preset"] == "adl-namdari"
+
+
+# --- the websocket proxy ------------------------------------------------------------------
+
+
+def test_websocket_proxy_relays_viser_and_echoes_its_subprotocol(web_server, api) -> None:
+    import msgspec
+    from viser._messages import ViewerCameraMessage
+    from websockets.sync.client import connect
+
+    ws_url = web_server.url.replace("http://", "ws://")
+    viewers_before = api.get("/api/health").json()["viewers"]
+    # viser counts a client once its first camera message arrives: this one must pass the
+    # proxy from the client to viser, as the browser's does.
+    camera = ViewerCameraMessage(
+        wxyz=(1.0, 0.0, 0.0, 0.0),
+        position=(1.0, -1.0, 0.5),
+        fov=1.0,
+        near=0.01,
+        far=100.0,
+        image_height=480,
+        image_width=640,
+        look_at=(0.0, 0.0, 0.0),
+        up_direction=(0.0, 0.0, 1.0),
+    )
+    with connect(ws_url, subprotocols=["viser-v1.1.1"], max_size=None, open_timeout=30) as ws:
+        assert ws.subprotocol == "viser-v1.1.1"
+        first = ws.recv(timeout=30)  # viser replays its scene and GUI state on connect
+        assert isinstance(first, bytes) and len(first) > 0
+        ws.send(msgspec.msgpack.encode(camera.as_serializable_dict()))
+        assert _wait_for(lambda: api.get("/api/health").json()["viewers"] == viewers_before + 1)
+    assert _wait_for(lambda: api.get("/api/health").json()["viewers"] == viewers_before)
+
+
+def test_websocket_proxy_refuses_when_viser_is_unreachable() -> None:
+    from fastapi import FastAPI, WebSocket
+    from websockets.exceptions import InvalidStatus
+    from websockets.sync.client import connect
+
+    from app.proxy import proxy_websocket
+
+    with socket.socket() as probe:  # a port that nothing listens on once closed
+        probe.bind(("127.0.0.1", 0))
+        dead_port = probe.getsockname()[1]
+    app = FastAPI()
+
+    @app.websocket("/")
+    async def relay(websocket: WebSocket) -> None:
+        await proxy_websocket(websocket, f"ws://127.0.0.1:{dead_port}")
+
+    with BackgroundServer(Settings(port=0), app=app) as server:
+        with pytest.raises(InvalidStatus):
+            connect(server.url.replace("http://", "ws://"), subprotocols=["viser-v1.1.1"])
+        assert httpx.get(server.url + "docs").status_code == 200  # and it keeps serving
+
+
+def _wait_for(condition, timeout_s: float = 10.0) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True

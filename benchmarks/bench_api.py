@@ -1,0 +1,208 @@
+"""HTTP API benchmark: ``POST /api/evaluate`` latency and throughput, server memory.
+
+Runs ``yanarm serve`` in its own process on a free loopback port and drives it with an
+asyncio load generator (raw HTTP/1.1 keep-alive connections, no client library overhead).
+Baselines measured in the same run: the same evaluation called in-process (the core plus the
+JSON report, no HTTP), and ``GET /api/health`` (the framework's own cost per request).
+Memory is the server process's resident set, idle and with 5 headless chromium instances
+connected to the viewer (each a separate browser process).
+
+Targets (issue 4, item 8): evaluate p50 <= 5 ms, >= 200 requests/s; <= 300 MB with 5 browsers.
+
+Usage: ``python benchmarks/bench_api.py [--seconds 5] [--concurrency 8] [--browsers 5]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import re
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from urllib.parse import urlsplit
+
+import httpx
+
+from app.api.responses import ReportResponse
+from app.cli.cmd_evaluate import evaluation_payload
+from yanarm_core.design_spec import design_spec_from_json
+
+EVALUATE_BODY = b"{}"  # the default design: alpha 72, beta 0, preset aaos
+
+
+def percentile(values: list[float], q: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
+
+
+def in_process_baseline(n: int) -> list[float]:
+    """Seconds per call of what the endpoint does, without HTTP: parse, evaluate, serialise."""
+    times = []
+    response = ReportResponse(content=None)
+    for _ in range(n):
+        t0 = time.perf_counter()
+        spec = design_spec_from_json(json.loads(EVALUATE_BODY))
+        response.render(evaluation_payload(spec))
+        times.append(time.perf_counter() - t0)
+    return times
+
+
+def _request(method: str, path: str, body: bytes, host: str) -> bytes:
+    head = f"{method} {path} HTTP/1.1\r\nHost: {host}\r\n"
+    if method == "POST":
+        head += f"Content-Type: application/json\r\nContent-Length: {len(body)}\r\n"
+    return (head + "\r\n").encode() + (body if method == "POST" else b"")
+
+
+async def _one_connection(
+    host: str, port: int, raw: bytes, stop_at: float, latencies: list[float], errors: list[int]
+) -> None:
+    reader, writer = await asyncio.open_connection(host, port)
+    try:
+        while time.perf_counter() < stop_at:
+            t0 = time.perf_counter()
+            writer.write(raw)
+            await writer.drain()
+            head = await reader.readuntil(b"\r\n\r\n")
+            status = int(head.split(b" ", 2)[1])
+            match = re.search(rb"content-length: *(\d+)", head, re.IGNORECASE)
+            await reader.readexactly(int(match.group(1)) if match else 0)
+            latencies.append(time.perf_counter() - t0)
+            if status != 200:
+                errors.append(status)
+    finally:
+        writer.close()
+
+
+def load(url: str, method: str, path: str, body: bytes, concurrency: int, seconds: float):
+    """Latencies (s) and requests/s of ``concurrency`` keep-alive connections for ``seconds``."""
+    parts = urlsplit(url)
+    raw = _request(method, path, body, parts.netloc)
+    latencies: list[float] = []
+    errors: list[int] = []
+
+    async def run() -> float:
+        t0 = time.perf_counter()
+        stop_at = t0 + seconds
+        await asyncio.gather(
+            *(
+                _one_connection(parts.hostname, parts.port, raw, stop_at, latencies, errors)
+                for _ in range(concurrency)
+            )
+        )
+        return time.perf_counter() - t0
+
+    elapsed = asyncio.run(run())
+    if errors:
+        raise RuntimeError(f"{len(errors)} requests failed, e.g. HTTP {errors[0]}")
+    return latencies, len(latencies) / elapsed
+
+
+def rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    raise RuntimeError("no VmRSS")
+
+
+def start_server(cache_dir: str) -> tuple[subprocess.Popen, str]:
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app.cli.main", "serve", "--port", "0", "--cache-dir", cache_dir],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        match = re.search(r"(http://\S+/)", line)
+        if match:
+            return proc, match.group(1)
+    raise RuntimeError(f"server exited with {proc.wait()}")
+
+
+def memory_with_browsers(url: str, pid: int, n_browsers: int) -> tuple[float, float]:
+    """Server RSS (MB) with ``n_browsers`` chromium instances on the viewer, and idle after."""
+    from playwright.sync_api import sync_playwright
+
+    from app.snapshot import launch_chromium, open_viewer
+
+    with sync_playwright() as playwright:
+        browsers = [launch_chromium(playwright) for _ in range(n_browsers)]
+        try:
+            for browser in browsers:
+                open_viewer(browser.new_page(viewport={"width": 1024, "height": 640}), url)
+            deadline = time.monotonic() + 30
+            while httpx.get(url + "api/health").json()["viewers"] < n_browsers:
+                if time.monotonic() > deadline:
+                    raise RuntimeError("the browsers did not all connect")
+                time.sleep(0.2)
+            time.sleep(2.0)  # let the initial scene transfers finish
+            connected = rss_mb(pid)
+        finally:
+            for browser in browsers:
+                browser.close()
+    time.sleep(2.0)
+    return connected, rss_mb(pid)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=5.0, help="per load phase")
+    parser.add_argument("--concurrency", type=int, default=8, help="keep-alive connections")
+    parser.add_argument("--browsers", type=int, default=5, help="for the memory figure")
+    args = parser.parse_args()
+
+    base = [t * 1e3 for t in in_process_baseline(2000)]
+    base_p50 = statistics.median(base)
+    cache_dir = os.environ.get("YANARM_CACHE_DIR") or tempfile.mkdtemp(prefix="yanarm-bench-")
+    proc, url = start_server(cache_dir)
+    try:
+        idle_mb = rss_mb(proc.pid)
+        load(url, "POST", "/api/evaluate", EVALUATE_BODY, 2, 1.0)  # warm-up
+        rows = []
+        for label, method, path, body, conc in (
+            ("GET /api/health, 1 connection", "GET", "/api/health", b"", 1),
+            ("POST /api/evaluate, 1 connection", "POST", "/api/evaluate", EVALUATE_BODY, 1),
+            ("GET /api/health, concurrent", "GET", "/api/health", b"", args.concurrency),
+            (
+                "POST /api/evaluate, concurrent",
+                "POST",
+                "/api/evaluate",
+                EVALUATE_BODY,
+                args.concurrency,
+            ),
+        ):
+            lat, rps = load(url, method, path, body, conc, args.seconds)
+            lat_ms = [v * 1e3 for v in lat]
+            rows.append((label, conc, statistics.median(lat_ms), percentile(lat_ms, 0.95), rps))
+        with_browsers_mb, after_mb = memory_with_browsers(url, proc.pid, args.browsers)
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=30)
+
+    print(f"\nHTTP API benchmark ({os.cpu_count()} cores, {args.seconds:g} s per phase)\n")
+    print("| measurement | connections | p50 ms | p95 ms | requests/s | p50 / in-process |")
+    print("|---|---:|---:|---:|---:|---:|")
+    print(
+        f"| in-process evaluate (baseline: core + JSON) | - | {base_p50:.3f} | "
+        f"{percentile(base, 0.95):.3f} | {1e3 / base_p50:.0f} | 1.0 |"
+    )
+    for label, conc, p50, p95, rps in rows:
+        print(f"| {label} | {conc} | {p50:.2f} | {p95:.2f} | {rps:.0f} | {p50 / base_p50:.1f} |")
+    print("\n| server memory (RSS) | MB |")
+    print("|---|---:|")
+    print(f"| idle, no viewer | {idle_mb:.0f} |")
+    print(f"| {args.browsers} headless chromium instances connected | {with_browsers_mb:.0f} |")
+    print(f"| after they disconnect | {after_mb:.0f} |")
+    print(f"| process exit code after SIGTERM | {proc.returncode} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
