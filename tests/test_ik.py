@@ -37,9 +37,9 @@ def test_fk_ik_fk_round_trip_batch_shapes(shape):
         assert np.all((ik.theta > -np.pi) & (ik.theta <= np.pi))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=300, deadline=None)
 @given(
-    alpha=st.floats(0.02, np.pi - 0.02),
+    alpha=st.floats(np.radians(2), np.radians(178)),
     t=st.tuples(*[st.floats(-np.pi, np.pi)] * 3),
     beta=st.tuples(st.floats(-1.6, 1.6), st.floats(-1.6, 1.6)),
 )
@@ -47,12 +47,16 @@ def test_round_trip_property(alpha, t, beta):
     R = forward_kinematics(alpha, t, beta1=beta[0], beta2=beta[1]).rotation_j
     ik = solve_ik(alpha, R, beta1=beta[0], beta2=beta[1])
     assert ik.reachable
+    # Away from the singular t2 = +-90 the residual is at rounding level; at the double root
+    # (gamma = 0) t2 is fixed only to sqrt(eps) / sin(alpha)^2 (see solve_ik, "Accuracy").
+    margin = abs(abs(t[1]) - np.pi / 2)
+    atol = 1e-9 if margin > 1e-3 else 2e-8 / np.sin(alpha) ** 2
     for b in range(2):
         back = forward_kinematics(alpha, ik.theta[b], beta1=beta[0], beta2=beta[1]).rotation_j
-        np.testing.assert_allclose(back, R, atol=1e-8)
+        np.testing.assert_allclose(back, R, atol=atol)
     # The original angles are one of the two branches (up to 2 pi), unless t2 sits on a
     # singularity where t1 and t3 are coupled.
-    if min(abs(abs(t[1]) - np.pi / 2), abs(abs(t[1]) - np.pi / 2)) > 1e-3:
+    if margin > 1e-3:
         d = np.angle(np.exp(1j * (ik.theta - np.array(t))))
         assert np.min(np.abs(d).max(axis=-1)) < 1e-6
 

@@ -84,6 +84,11 @@ def solve_ik(
     ``gamma = 0`` (both branches equal). Unreachable poses are flagged, never raised; their
     angles are the closest approach (``gamma = 0``), finite.
 
+    Accuracy: the FK residual of the result is below 1e-9 (rounding level) away from the
+    singularities. At the double root ``gamma = 0`` (t2 = +-pi/2) t2 is determined only to
+    about ``sqrt(eps) / sin(alpha)^2`` (the reach condition is quadratic there), which bounds
+    the residual by about 2e-8 for alpha = 72 deg (tests check it).
+
     Args:
         alpha: link angle (rad) in (0, pi).
         R_J: rotation matrices in J, checked orthonormal unless ``validate=False``.
@@ -147,25 +152,34 @@ def _ik_closed_form(a: Array, R_S: Array) -> tuple[Array, Array]:
     zx = ca * w1[0] + cb * c - gamma * s2
     zy = ca * w1[1] - cb * s - gamma * s * c
     zz = ca * w1[2] + np.zeros_like(gamma)
-    # t2 = atan2(z_z, s z_x + c z_y); the arguments have magnitude s for a unit z, so they
-    # give cos t2 and sin t2 without trig calls.
+    # t2 = atan2(z_z, s z_x + c z_y) (subproblem 1 about w2 from P3 = e_x to z). Then z is
+    # recomputed as exp(w2^ t2) e_x = (ct + c^2 (1 - ct), -s c (1 - ct), s st): exactly on the
+    # circle about w2, so t1 and t3 below stay consistent with t2 near the double root
+    # gamma = 0, where z from the gamma formula carries sqrt(eps) errors.
     y2, x2 = zz, s * zx + c * zy
     t2 = np.arctan2(y2, x2)
+    n2 = np.hypot(x2, y2)
+    ct2 = np.where(n2 > 0, x2 / np.where(n2 > 0, n2, 1.0), 1.0)
+    st2 = np.where(n2 > 0, y2 / np.where(n2 > 0, n2, 1.0), 0.0)
+    zx = ct2 + c * c * (1.0 - ct2)
+    zy = -s * c * (1.0 - ct2)
+    zz = s * st2
     # t1: rotate z onto q about w1: atan2(z . (q x w1), z . q - k^2), both of magnitude
     # 1 - k^2. Degenerate (t1 free, 0 chosen) when z lies on w1.
     qw = (qy * w1[2] - qz * w1[1], qz * w1[0] - qx * w1[2], qx * w1[1] - qy * w1[0])
     y1 = zx * qw[0] + zy * qw[1] + zz * qw[2]
     x1 = zx * qx + zy * qy + zz * qz - k * k
-    off_axis = (1.0 - k * k) > AXIS_DEGENERACY_TOL
+    # |q off w1|^2 = 1 - k^2: compare squared distances (a 1e-9 distance is 1e-18 here).
+    off_axis = (1.0 - k * k) > AXIS_DEGENERACY_TOL**2
     y1 = np.where(off_axis, y1, 0.0)
     x1 = np.where(off_axis, x1, 1.0)
     t1 = np.arctan2(y1, x1)
 
     # q2 = exp(-w2^ t2) exp(-w1^ t1) r by Rodrigues' formula (Murray et al. eq. 2.14), with
-    # the per-pose parts (w1 x r, w1 . r) hoisted out of the branch axis. An unreachable pose
-    # (gamma clamped) has |z| != 1, so its norms are measured instead of assumed.
-    n1 = np.where(off_axis, np.where(reachable[..., None], 1.0 - k * k, np.hypot(x1, y1)), 1.0)
-    n2 = np.where(reachable[..., None], s, np.hypot(x2, y2))
+    # the per-pose parts (w1 x r, w1 . r) hoisted out of the branch axis. The norms are
+    # measured, not assumed (1 - k^2 and s): near the singularity x1 = z.q - k^2 cancels,
+    # and a cos/sin pair off the unit circle would make the rotation non-rigid.
+    n1 = np.hypot(x1, y1)
     ct, st = x1 / n1, -y1 / n1
     wr = (w1[1] * rz - w1[2] * ry, w1[2] * rx - w1[0] * rz, w1[0] * ry - w1[1] * rx)
     wdr = (w1[0] * rx + w1[1] * ry + w1[2] * rz) * (1.0 - ct)
@@ -173,7 +187,7 @@ def _ik_closed_form(a: Array, R_S: Array) -> tuple[Array, Array]:
     vy = ry * ct + wr[1] * st + w1[1] * wdr
     vz = rz * ct + wr[2] * st + w1[2] * wdr
     # About w2 = (c, -s, 0) by -t2; only the y and z components enter t3 = atan2(-q2_z, -q2_y).
-    ct, st = x2 / n2, -y2 / n2
+    ct, st = ct2, -st2
     d2 = (c * vx - s * vy) * (1.0 - ct)
     q2y = vy * ct - c * vz * st - s * d2
     q2z = vz * ct + (c * vy + s * vx) * st
