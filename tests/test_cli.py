@@ -143,6 +143,17 @@ def test_coverage_paper_intervals_cli():
     assert obj["fraction"] == 0.75 and obj["total"] == 4
 
 
+def test_negative_range_values_need_no_equals_sign():
+    obj = json.loads(
+        yanarm(
+            "coverage", "--json", "--intervals", "-58:123,-142:15,-96:0", "--targets", "adl-namdari"
+        ).stdout
+    )
+    assert obj["intervals_deg"][0] == pytest.approx([-58, 123])
+    obj = json.loads(yanarm("sweep", "--json", "--alpha", "60:80:10", "--beta1", "-10").stdout)
+    assert len(obj["alpha_deg"]) == 3
+
+
 def test_design_file_and_overrides(tmp_path):
     f = tmp_path / "d.json"
     f.write_text(json.dumps({"alpha_deg": 80, "preset": "adl-namdari", "mode": "consistent"}))

@@ -157,9 +157,9 @@ def test_beta_grid_is_inclusive():
     ("args", "message"),
     [
         ((0.0, 1.0, 0.0), "positive step"),
-        ((1.0, 0.0, 0.1), "stop >= start"),
+        ((1.0, 0.0, 0.1), "start <= stop"),
         ((0.0, float("nan"), 0.1), "finite"),
-        ((-np.pi, np.pi, 1e-6), "grid values"),
+        ((-np.pi, np.pi, 1e-6), "beta samples: expected 1 to 100000 samples"),
     ],
 )
 def test_bad_beta_grid(args, message):

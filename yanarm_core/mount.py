@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike
 
 from .clearance import Clearance, ClearanceField, design_clearance, swept_clearance
 from .geometry import DEFAULT_LINK_RADII_M, DEFAULT_TUBE_RADIUS_M, check_samples
+from .grids import inclusive_grid
 from .ik import solve_ik
 from .indicator import MODES, RANGE_MEASURES, SPREADS, best_combination
 from .poses import PoseSet, as_rotations
@@ -93,16 +94,7 @@ class MountResult:
 
 def beta_grid(start: float, stop: float, step: float, name: str = "beta") -> Array:
     """Inclusive grid ``start, start + step, ..., <= stop`` (rad), e.g. for ``--beta1-range``."""
-    lo, hi, st = (float(check_finite(name, v)) for v in (start, stop, step))
-    if st <= 0:
-        raise ValueError(f"{name}: expected a positive step, got {np.degrees(st):.6g} deg")
-    if hi < lo:
-        raise ValueError(
-            f"{name}: expected stop >= start, got {np.degrees(lo):.6g}..{np.degrees(hi):.6g} deg"
-        )
-    n = int(np.floor((hi - lo) / st + 1e-9)) + 1
-    check_count(name, n, 1, MAX_MOUNTS, "grid values")
-    return lo + st * np.arange(n)
+    return inclusive_grid(start, stop, step, name=name, max_count=MAX_MOUNTS)
 
 
 def _check_grid(values: ArrayLike, name: str) -> Array:

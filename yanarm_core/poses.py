@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike
 
 from .globe import globe_from_rotation, rotation_from_globe
 from .so3 import Array
+from .tolerances import GRID_STEP_TOL
 from .validation import check_count, check_finite, check_rotation_matrix
 
 #: Largest pose set accepted anywhere (the HTTP API's per-request limit too).
@@ -108,8 +109,8 @@ def preset_pose_set(name: str, axial: float = 0.0) -> PoseSet:
 
 def _inclusive_grid(lo: float, hi: float, step: float) -> Array:
     """``lo, lo + step, ...`` with ``hi`` appended, so the region's bounds are always sampled."""
-    grid = lo + step * np.arange(int(math.floor((hi - lo) / step + 1e-9)) + 1)
-    if hi - grid[-1] > 1e-9:
+    grid = lo + step * np.arange(int(math.floor((hi - lo) / step + GRID_STEP_TOL)) + 1)
+    if hi - grid[-1] > GRID_STEP_TOL * step:
         grid = np.append(grid, hi)
     return grid
 

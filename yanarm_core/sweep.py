@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .grids import inclusive_grid
 from .ik import solve_ik
 from .indicator import BestCombination, best_combination
 from .poses import PoseSet, as_rotations
@@ -45,19 +46,9 @@ class AlphaSweep:
 
 def alpha_grid(start: float, stop: float, step: float) -> Array:
     """Inclusive grid ``start, start+step, ... <= stop`` (rad) of link angles, validated."""
-    start, stop, step = (
-        float(check_finite(n, v)) for n, v in (("start", start), ("stop", stop), ("step", step))
+    return check_alpha(
+        inclusive_grid(start, stop, step, name="alpha", max_count=MAX_SWEEP_SAMPLES), "alpha"
     )
-    if step <= 0:
-        raise ValueError(f"alpha step: expected a positive step, got {np.degrees(step):.6g} deg")
-    if stop < start:
-        raise ValueError(
-            f"alpha range: expected start <= stop, got {np.degrees(start):.6g} > {np.degrees(stop):.6g} deg"
-        )
-    n = int(np.floor((stop - start) / step + 1e-9)) + 1
-    check_count("alpha samples", n, 1, MAX_SWEEP_SAMPLES, "samples")
-    grid = start + step * np.arange(n)
-    return check_alpha(grid, "alpha")
 
 
 def sweep_alpha(

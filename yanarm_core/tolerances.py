@@ -26,3 +26,7 @@ CELL_TOL = 1e-9
 #: JL values (m) within this of the largest count as ties in the mount search (then the
 #: smaller AR_op wins): 1 micrometre, far below the grid's accuracy.
 JL_TIE_TOL = 1e-6
+
+#: Slack (in steps) when counting the samples of an inclusive grid ``start:stop:step``, so that
+#: a stop that is a whole number of steps away survives rounding (1:179:0.1 has 1781 values).
+GRID_STEP_TOL = 1e-9

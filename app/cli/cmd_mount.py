@@ -44,15 +44,13 @@ def register(subparsers: Any) -> None:
         "--beta1-range",
         default=DEFAULT_RANGE,
         metavar="START:STOP:STEP",
-        help=f"beta1 grid, stop included (default {DEFAULT_RANGE}); write "
-        "--beta1-range=-60:60:2 when START is negative",
+        help=f"beta1 grid, stop included (default {DEFAULT_RANGE})",
     )
     g.add_argument(
         "--beta2-range",
         default=DEFAULT_RANGE,
         metavar="START:STOP:STEP",
-        help=f"beta2 grid, stop included (default {DEFAULT_RANGE}); write "
-        "--beta2-range=-60:60:2 when START is negative",
+        help=f"beta2 grid, stop included (default {DEFAULT_RANGE})",
     )
     try:
         p.add_argument("--body", metavar="FILE", help="body mesh (OBJ, STL, PLY, GLB) in J, metres")
