@@ -81,6 +81,15 @@ def viewer(viewer_pages, default_shared_design, api: httpx.Client) -> object:
 
 
 @pytest.fixture
-def second_viewer(viewer_pages, default_shared_design, api: httpx.Client) -> object:
-    """A second page, as a second reviewer in another browser would have it."""
-    return _showing_default_design(viewer_pages("second"), api)
+def second_viewer(
+    browser, web_server: BackgroundServer, default_shared_design, api: httpx.Client
+) -> Iterator[object]:
+    """A second page in its own context, as a second reviewer would have it.
+
+    Closed after the test: every open page keeps drawing, which slows the others down.
+    """
+    context = browser.new_context(viewport=VIEWPORT)
+    page = context.new_page()
+    open_viewer(page, web_server.url)
+    yield _showing_default_design(page, api)
+    context.close()

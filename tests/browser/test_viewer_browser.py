@@ -23,6 +23,7 @@ from app.viewer.controls import ALPHA_LABEL
 from app.web import _start_viser
 
 from .viewer_page import (
+    alpha_after_drag,
     differing_fraction,
     drag_slider,
     png_array,
@@ -94,9 +95,8 @@ def test_dragging_alpha_changes_the_readout_and_the_scene(viewer, api: httpx.Cli
     before = png_array(settled_screenshot(page))[_region(clip)]
     assert readout_ar_op(page) == _api_ar_op(api, 72.0)
     drag_slider(page, ALPHA_LABEL, 0.62)
-    assert wait_until(lambda: api.get("/api/design").json()["alpha_deg"] != 72.0)
-    alpha = api.get("/api/design").json()["alpha_deg"]
-    assert slider_value(page, ALPHA_LABEL) == pytest.approx(alpha)
+    alpha = alpha_after_drag(page, api, ALPHA_LABEL)
+    assert slider_value(page, ALPHA_LABEL) == alpha
     assert 100 < alpha < 125  # 62 % of 1..179
     expected = _api_ar_op(api, alpha)
     assert wait_for_ar_op(page, expected) == expected
@@ -108,9 +108,9 @@ def test_two_pages_stay_in_sync_and_put_moves_both(
     viewer, second_viewer, api: httpx.Client
 ) -> None:
     first, second = viewer, second_viewer
-    drag_slider(first, ALPHA_LABEL, 0.3)
-    assert wait_until(lambda: api.get("/api/design").json()["alpha_deg"] != 72.0)
-    alpha = api.get("/api/design").json()["alpha_deg"]
+    drag_slider(first, ALPHA_LABEL, 0.45)
+    alpha = alpha_after_drag(first, api, ALPHA_LABEL)
+    assert 70 < alpha < 95 and alpha != 72.0  # 45 % of 1..179
     expected = _api_ar_op(api, alpha)
     assert wait_until(lambda: slider_value(second, ALPHA_LABEL) == pytest.approx(alpha))
     assert wait_for_ar_op(second, expected) == expected

@@ -37,8 +37,12 @@ def slider_value(page: Any, label: str) -> float:
     return float(thumb.get_attribute("aria-valuenow"))
 
 
-def drag_slider(page: Any, label: str, fraction: float, steps: int = 12) -> None:
-    """Drag the slider's thumb with the mouse to ``fraction`` of its track, like a user."""
+def drag_slider(page: Any, label: str, fraction: float, steps: int = 5) -> None:
+    """Drag the slider's thumb with the mouse to ``fraction`` of its track, like a user.
+
+    Each mouse step is one input event that waits for the page's next frame (about a second
+    in software WebGL on a busy machine), hence few steps; each still moves the slider.
+    """
     root = control(page, label)
     root.scroll_into_view_if_needed()
     thumb = root.locator(".mantine-Slider-thumb").bounding_box()
@@ -58,6 +62,17 @@ def wait_until(condition: Callable[[], bool], timeout_s: float = UPDATE_TIMEOUT_
             return True
         time.sleep(0.1)
     return condition()
+
+
+def alpha_after_drag(page: Any, api: Any, label: str, timeout_s: float = UPDATE_TIMEOUT_S) -> float:
+    """The shared design's alpha once it has taken the dragged slider's final value.
+
+    The page sends slider values throttled while dragging, so the design passes through
+    intermediate values first; the final one is the thumb's value after the mouse is up.
+    """
+    final = slider_value(page, label)
+    wait_until(lambda: api.get("/api/design").json()["alpha_deg"] == final, timeout_s)
+    return api.get("/api/design").json()["alpha_deg"]
 
 
 def wait_for_ar_op(page: Any, expected: str, timeout_s: float = UPDATE_TIMEOUT_S) -> str:
