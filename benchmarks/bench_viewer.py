@@ -56,9 +56,11 @@ def percentile(values: list[float], q: float) -> float:
 
 
 def drag_alphas(n: int) -> list[float]:
-    """A drag back and forth over 62..82 deg in 0.1 deg steps (the slider's step)."""
-    k = np.arange(n)
-    return list(np.round(72.0 + 10.0 * np.sin(2 * math.pi * k / 100.0), 1))
+    """A drag back and forth over 62..82 deg in 0.2 deg steps (slider step 0.1); no two
+    consecutive values are equal (an unchanged value fires no callback in viser)."""
+    up = np.round(np.arange(62.0, 82.0, 0.2), 1)
+    cycle = np.concatenate([up, up[::-1][1:-1]])
+    return [float(cycle[k % len(cycle)]) for k in range(n)]
 
 
 def decode_frame(frame: bytes) -> list[dict]:
@@ -195,12 +197,14 @@ def main() -> None:
     time.sleep(1.0)
     explorer.latencies_ms.clear()
     explorer.render_timings_ms.clear()
+    renders_before = explorer._worker.computed
     result = queue.get(timeout=120)
     proc.join(30)
     explorer.wait_idle(30)
     sent = result["sent"]
     server_ms = list(explorer.latencies_ms)
     stages = list(explorer.render_timings_ms)
+    renders = explorer._worker.computed - renders_before
     wire_ms = wire_latencies(sent, result["received"])
     final_ok = abs(math.degrees(explorer.shared.get().alpha) - alphas[-1]) < 1e-9
     explorer.close()
@@ -217,7 +221,7 @@ def main() -> None:
     ]
     print(
         f"bench_viewer: {args.events} alpha events at {args.rate:g}/s, default design with JL "
-        f"(aaos, body default); renders {explorer._worker.computed}, final alpha shown: {final_ok}"
+        f"(aaos, body default); {renders} renders, final alpha shown: {final_ok}"
     )
     print(f"{'measure':<32} {'n':>5} {'p50 ms':>8} {'p95 ms':>8} {'p50 / core':>11}")
     for name, values in rows:

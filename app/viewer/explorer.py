@@ -100,7 +100,8 @@ class Explorer:
         self.shared = shared
         self.body = body
         self._local = threading.local()
-        self._theta_lock = threading.Lock()
+        # Guards the view state the worker reads: the manual pose and the pending event times.
+        self._view_lock = threading.Lock()
         self._theta = np.zeros(3)
         self._events: list[float] = []
         #: Slider-event-to-scene-flushed latencies (ms) of recent renders, for the benchmark.
@@ -109,7 +110,6 @@ class Explorer:
         self.render_timings_ms: deque[dict[str, float]] = deque(maxlen=10_000)
         self.latest: DesignView | None = None
         self.last_mount_json: dict[str, Any] | None = None
-        self.last_export: dict[str, bytes] | None = None
         self._mount_thread: threading.Thread | None = None
         self._closed = False
 
@@ -143,13 +143,13 @@ class Explorer:
     @property
     def theta(self) -> np.ndarray:
         """The manual joint angles (rad) the mechanism and the upper arm are drawn at."""
-        with self._theta_lock:
+        with self._view_lock:
             return self._theta.copy()
 
     def set_theta(self, theta: Any) -> None:
         """Pose the mechanism at ``theta (3,)`` (rad), moving the t1..t3 sliders too."""
         t = np.asarray(theta, dtype=float).reshape(3)
-        with self._theta_lock:
+        with self._view_lock:
             self._theta = t
         with self._echo():
             for handle, value in zip(self.controls.theta, np.degrees(t), strict=True):
@@ -227,7 +227,7 @@ class Explorer:
             def _(event: viser.GuiEvent) -> None:
                 if self._is_echo():
                     return
-                with self._theta_lock:
+                with self._view_lock:
                     self._theta = np.radians([h.value for h in c.theta])
                 self._request()
 
@@ -292,7 +292,7 @@ class Explorer:
     def _request(self) -> None:
         if self._closed:
             return
-        with self._theta_lock:
+        with self._view_lock:
             self._events.append(time.perf_counter())
         self._worker.submit(time.perf_counter())
 
@@ -302,7 +302,7 @@ class Explorer:
         """Worker thread: compute the newest design and pose, update scene and readout."""
         started = time.perf_counter()
         spec = self.shared.get()
-        with self._theta_lock:
+        with self._view_lock:
             theta = self._theta.copy()
             events, self._events = self._events, []
         c = self.controls
@@ -457,7 +457,6 @@ class Explorer:
             upper_arm_mesh=self._arm_mesh,
             arm_rotation_j=R,
         )
-        self.last_export = files
         if client is not None:
             client.send_file_download(ZIP_FILE, zip_bytes(files))
         return files
