@@ -133,13 +133,19 @@ def test_shared_update_moves_every_control_without_feedback(explorer):
 def test_rapid_slider_events_coalesce_to_the_last_value(explorer):
     ex = explorer
     computed = ex._worker.computed
-    for k in range(40):
-        ex.controls.alpha.value = 50.0 + 0.5 * k
+    # Hold the design's (re-entrant) lock: the callbacks in this thread still update it, but
+    # the worker, woken by the first event, waits at shared.get() until all 40 are in.
+    with ex.shared._lock:
+        for k in range(40):
+            ex.controls.alpha.value = 50.0 + 0.5 * k
     settle(ex)
     assert ex.shared.version == 40
-    assert ex._worker.computed - computed < 40
+    # One render already woken (it then shows the newest design) plus one for the events
+    # queued meanwhile, coalesced into one: at most 2 renders for 40 events.
+    assert 1 <= ex._worker.computed - computed <= 2
     assert readout_ar_op(ex) == pytest.approx(core_ar_op_deg(69.5), abs=0.005)
     assert ex.latest.spec.alpha == pytest.approx(math.radians(69.5))
+    assert len(ex.latencies_ms) >= 40  # every event is accounted to the render that showed it
 
 
 def test_out_of_range_input_is_refused_and_the_slider_reverted(explorer):
