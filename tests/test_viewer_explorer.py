@@ -316,7 +316,7 @@ def test_export_files(explorer):
     assert files[CURVE_FILE][:4] == b"\x89PNG"
     assert files[SWEEP_FILE].decode().splitlines()[0] == "alpha_deg,ar_op_deg,feasible"
     scene = trimesh.load(io.BytesIO(files[SCENE_FILE]), file_type="glb")
-    assert {"body", "upper_arm", "link1", "link2", "p3_patch"} <= set(scene.graph.nodes)
+    assert {"body", "upper_arm", "link1", "link2", "p2_arc", "p3_patch"} <= set(scene.graph.nodes)
     # The posed arm: at theta = 0 it hangs, its lowest point near the elbow (z = -L).
     transform, geometry = scene.graph.get("upper_arm")
     z = trimesh.transform_points(scene.geometry[geometry].vertices, transform)[:, 2]

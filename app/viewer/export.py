@@ -19,13 +19,16 @@ import numpy as np
 import trimesh
 
 from yanarm_core.design_spec import DesignSpec, design_spec_to_json
+from yanarm_core.geometry import tube_mesh
 
 from .curve import Curve, curve_png
 from .scene import (
+    ARC_THICKNESS_M,
     BODY_COLOR,
     BODY_OPACITY,
     LINK1_COLOR,
     LINK2_COLOR,
+    P2_ARC_COLOR,
     P3_PATCH_COLOR,
     UPPER_ARM_COLOR,
     Mesh,
@@ -72,7 +75,8 @@ def scene_glb_bytes(
     upper_arm_mesh: Mesh | None,
     arm_rotation_j: np.ndarray | None,
 ) -> bytes:
-    """GLB of the body, the upper arm in the current pose, the links and the P3 patch.
+    """GLB of the body, the upper arm in the current pose, the links, the P2 arc (a thin tube
+    as drawn) and the P3 patch.
 
     Args:
         frame: the scene content (links, patch) as drawn.
@@ -88,8 +92,12 @@ def scene_glb_bytes(
         T[:3, :3] = arm_rotation_j
         arm.apply_transform(T)
         scene.add_geometry(arm, node_name="upper_arm")
+    p2_arc = None
+    if frame.p2_arc_j is not None and len(frame.p2_arc_j) >= 2:
+        p2_arc = Mesh(*tube_mesh(frame.p2_arc_j, ARC_THICKNESS_M / 2))
     for name, mesh, color in (
         ("link1", frame.link1_mesh, LINK1_COLOR),
+        ("p2_arc", p2_arc, P2_ARC_COLOR),
         ("link2", frame.link2_mesh, LINK2_COLOR),
         ("p3_patch", frame.p3_patch, P3_PATCH_COLOR),
     ):
