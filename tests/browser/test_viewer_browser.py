@@ -3,7 +3,8 @@
 The page loads through the websocket proxy, the canvas shows the body, moving the alpha
 slider with the mouse changes the AR_op readout (to the API's own number) and the scene, two
 pages stay in sync, ``PUT /api/design`` moves every page, a reload shows the current design,
-and the default view matches the image snapshot under ``tests/snapshots/``.
+the default view matches the image snapshot under ``tests/snapshots/``, and ``yanarm serve``
+stops cleanly with a viewer connected.
 
 Refresh the snapshots with ``YANARM_UPDATE_SNAPSHOTS=1 pytest tests/browser`` after a change
 to the scene that is meant to change the picture (and look at the new PNGs before committing).
@@ -12,6 +13,10 @@ to the scene that is meant to change the picture (and look at the new PNGs befor
 from __future__ import annotations
 
 import os
+import re
+import signal
+import subprocess
+import sys
 from pathlib import Path
 
 import httpx
@@ -22,6 +27,7 @@ from app.snapshot import open_viewer, readout_ar_op, settled_screenshot
 from app.viewer.controls import ALPHA_LABEL
 from app.web import _start_viser
 
+from .conftest import VIEWPORT
 from .viewer_page import (
     alpha_after_drag,
     differing_fraction,
@@ -145,3 +151,27 @@ def test_default_view_matches_the_snapshot(viewer) -> None:
     reference = png_array(path.read_bytes())
     assert shot.shape == reference.shape
     assert differing_fraction(shot, reference) <= SNAPSHOT_MAX_DIFFERING
+
+
+def test_serve_stops_cleanly_with_a_viewer_connected(browser, sdf_cache_dir) -> None:
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app.cli.main", "serve", "--port", "0"]
+        + ["--cache-dir", str(sdf_cache_dir)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        url = re.search(r"(http://\S+/)", proc.stdout.readline()).group(1)
+        context = browser.new_context(viewport=VIEWPORT)
+        open_viewer(context.new_page(), url)
+        assert httpx.get(url + "api/health").json()["viewers"] == 1
+        proc.send_signal(signal.SIGTERM)
+        code = proc.wait(timeout=10)  # the graceful shutdown gives viewers 2 s at most
+        context.close()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    _, stderr = proc.communicate()
+    assert code == 0, stderr
+    assert "Traceback" not in stderr
