@@ -13,6 +13,7 @@ import io
 import json
 import math
 import re
+import threading
 from collections.abc import Iterator
 
 import numpy as np
@@ -351,3 +352,47 @@ def test_a_region_design_shows_capped_ghosts_or_the_cores_refusal(explorer):
     ex.shared.update({"preset": "aaos"})
     settle(ex)
     assert readout_ar_op(ex) == pytest.approx(core_ar_op_deg(72.0), abs=0.005)
+
+
+def test_gui_and_api_writers_at_once_end_consistent(explorer):
+    """A slider drag and API updates at the same time: whichever wins, the sliders, the
+    design and the readout agree at the end (no lost echo, no stale render)."""
+    ex = explorer
+
+    def api_writer() -> None:
+        for k in range(30):
+            ex.shared.update({"beta1_deg": -10.0 + k})
+
+    thread = threading.Thread(target=api_writer)
+    thread.start()
+    for k in range(30):
+        ex.controls.alpha.value = 60.0 + 0.5 * k
+    thread.join()
+    settle(ex)
+    spec = ex.shared.get()
+    assert ex.controls.alpha.value == pytest.approx(math.degrees(spec.alpha), abs=1e-9)
+    assert ex.controls.beta1.value == pytest.approx(math.degrees(spec.beta1), abs=1e-9)
+    assert math.degrees(spec.beta1) == pytest.approx(19.0)
+    assert ex.latest.spec is spec
+    best = evaluate_design(spec.alpha, spec.poses, beta1=spec.beta1).best
+    shown = readout_ar_op(ex)
+    assert (shown is None) == (best is None)
+    if best is not None:
+        assert shown == pytest.approx(math.degrees(float(best.ar_op)), abs=0.005)
+
+
+def test_without_a_body_the_explorer_shows_everything_but_jl(body):
+    with contextlib.redirect_stdout(io.StringIO()):
+        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    ex = Explorer(server, SharedDesign(default_design()), None, None)
+    try:
+        assert ex.wait_idle(WAIT_S)
+        assert "| JL | n/a |" in ex.controls.readout.content
+        assert readout_ar_op(ex) == pytest.approx(core_ar_op_deg(72.0), abs=0.005)
+        assert "upper_arm" not in ex.scene.handles and "body" not in ex.scene.handles
+        click(ex.controls.optimise_mount)
+        assert "no body" in ex.controls.status.content
+    finally:
+        ex.close()
+        with contextlib.redirect_stdout(io.StringIO()):
+            server.stop()
