@@ -30,6 +30,8 @@ from fastapi import FastAPI, Request, WebSocket
 from fastapi.responses import Response
 from starlette.concurrency import run_in_threadpool
 
+from yanarm_core.body import BodyModel, default_body, load_body
+from yanarm_core.clearance import ClearanceField, clearance_field
 from yanarm_core.design_spec import DesignSpec, default_design, load_design_file
 
 from .api import ROUTERS
@@ -37,6 +39,7 @@ from .api.deps import LiveObjects
 from .api.errors import install_error_handlers
 from .proxy import proxy_websocket
 from .settings import VISER_INTERNAL_HOST, Settings
+from .viewer import Explorer, SharedDesign
 
 logger = logging.getLogger("yanarm.web")
 
@@ -71,16 +74,16 @@ def design_from_settings(settings: Settings) -> DesignSpec:
     return load_design_file(settings.design_file)
 
 
-def build_live_objects(settings: Settings, spec: DesignSpec) -> LiveObjects:
-    """Load the body and its clearance field, start viser and the explorer on it."""
-    from yanarm_core.body import default_body, load_body
-    from yanarm_core.clearance import clearance_field
+def body_of(spec: DesignSpec) -> BodyModel:
+    """The design's body: its mesh file, or the default body."""
+    return default_body() if spec.body is None else load_body(spec.body)
 
-    from .viewer import Explorer, SharedDesign
 
-    body = default_body() if spec.body is None else load_body(spec.body)
-    field = clearance_field(body, cache_dir=settings.cache_dir)
-    server = _start_viser(settings.viser_port)
+def start_live_objects(
+    spec: DesignSpec, body: BodyModel, field: ClearanceField, viser_port: int
+) -> LiveObjects:
+    """Start viser on its internal port and the explorer on it, following a new shared design."""
+    server = _start_viser(viser_port)
     try:
         shared = SharedDesign(spec)
         explorer = Explorer(server, shared, body, field)
@@ -104,15 +107,18 @@ def close_live_objects(live: LiveObjects) -> None:
 def create_app(settings: Settings | None = None) -> FastAPI:
     """The FastAPI app of ``yanarm serve``: viewer page, websocket proxy, API and docs.
 
-    The design file is read here, so a bad file is a ``ValueError`` before anything starts;
-    the body, its clearance field, viser and the explorer are built in the lifespan.
+    The design file, the body and its clearance field (the SDF grid, cached on disk) are
+    loaded here, so bad input is a ``ValueError`` before anything listens; viser and the
+    explorer start in the lifespan and stop with it.
     """
     settings = settings or Settings()
     spec = design_from_settings(settings)
+    body = body_of(spec)
+    field = clearance_field(body, cache_dir=settings.cache_dir)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        live = await run_in_threadpool(build_live_objects, settings, spec)
+        live = await run_in_threadpool(start_live_objects, spec, body, field, settings.viser_port)
         app.state.live = live
         try:
             yield
@@ -184,6 +190,7 @@ class WebServer(uvicorn.Server):
         app: The ASGI app (``create_app(settings)``).
         settings: Host and port to bind.
         on_started: Called with the public URL once the server accepts connections.
+        sock: A socket already bound with :func:`bind_socket` (default: bind one now).
     """
 
     def __init__(
@@ -191,8 +198,9 @@ class WebServer(uvicorn.Server):
         app: FastAPI,
         settings: Settings,
         on_started: Callable[[str], None] | None = None,
+        sock: socket.socket | None = None,
     ) -> None:
-        self.socket = bind_socket(settings.host, settings.port)
+        self.socket = bind_socket(settings.host, settings.port) if sock is None else sock
         self.url = _url(self.socket)
         self._on_started = on_started
         super().__init__(

@@ -462,6 +462,13 @@ def test_bad_serve_and_snapshot_options_exit_2(
     assert f"error: {message}" in err and err.count("\n") == 1
 
 
+def test_serve_with_a_missing_body_mesh_exits_2(capsys, tmp_path) -> None:
+    design = tmp_path / "design.json"
+    design.write_text(json.dumps({"body": str(tmp_path / "no-such-body.glb")}))
+    assert cli_main(["serve", "--port", "0", "--design", str(design)]) == 2
+    assert "no-such-body.glb" in capsys.readouterr().err
+
+
 def test_serve_on_a_busy_port_exits_2(capsys) -> None:
     with socket.socket() as busy:
         busy.bind(("127.0.0.1", 0))

@@ -48,10 +48,16 @@ def _is_loopback(host: str) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..web import WebServer, create_app
+    from ..web import WebServer, bind_socket, create_app
 
     settings = settings_from_args(args)
-    app = create_app(settings)
+    # The port first: a busy port fails at once, before seconds of loading the body.
+    sock = bind_socket(settings.host, settings.port)
+    try:
+        app = create_app(settings)
+    except BaseException:
+        sock.close()
+        raise
 
     def announce(url: str) -> None:
         print(f"yanarm explorer: {url}  (API {url}api, docs {url}docs)", flush=True)
@@ -63,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
             )
         print("press Ctrl-C to stop", flush=True)
 
-    server = WebServer(app, settings, on_started=announce)
+    server = WebServer(app, settings, on_started=announce, sock=sock)
     try:
         server.serve_forever()
     except RuntimeError as exc:
