@@ -60,6 +60,8 @@ CAMERA_POSITION_M = (-0.62, -0.78, 0.28)
 CAMERA_LOOK_AT_M = (0.06, 0.0, -0.08)
 #: Slider values closer than this (deg) to the design count as equal (radian round trips).
 VALUE_TOL_DEG = 1e-9
+#: Decimals of the degrees written into sliders (far below the 0.1 deg step, above noise).
+VALUE_DECIMALS = 9
 
 
 def mesh_of(trimesh_mesh: Any) -> Mesh:
@@ -477,6 +479,11 @@ def mount_readout(mount_json: dict[str, Any]) -> str:
 
 
 def _assign(handle: viser.GuiInputHandle, value: float) -> None:
-    """Set a numeric handle unless it already shows ``value`` (radian round-trip noise)."""
+    """Set a numeric handle to ``value`` (deg) unless it already shows it.
+
+    Degrees that went through radians carry ~1e-14 noise (-15 comes back as
+    -14.999999999999998); they are rounded to ``VALUE_DECIMALS`` so the slider shows -15.
+    """
+    value = round(float(value), VALUE_DECIMALS)
     if abs(float(handle.value) - value) > VALUE_TOL_DEG:
         handle.value = value
