@@ -35,6 +35,7 @@ from yanarm_core.clearance import ClearanceField, clearance_field
 from yanarm_core.design_spec import DesignSpec, default_design, load_design_file
 
 from .api import ROUTERS
+from .api.body_limit import install_body_limit
 from .api.deps import LiveObjects
 from .api.errors import install_error_handlers
 from .proxy import proxy_websocket
@@ -133,6 +134,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=lifespan,
     )
     install_error_handlers(app)
+    install_body_limit(app)
     for router in ROUTERS:
         app.include_router(router, prefix="/api")
 

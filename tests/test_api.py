@@ -552,3 +552,24 @@ def _wait_for(condition, timeout_s: float = 10.0) -> bool:
             return False
         time.sleep(0.05)
     return True
+
+
+def test_an_oversized_body_is_refused_before_parsing(api: httpx.Client) -> None:
+    from app.api.body_limit import MAX_BODY_BYTES
+
+    padding = b" " * (MAX_BODY_BYTES + 1)
+    declared = api.post(
+        "/api/evaluate", content=b"{}" + padding, headers={"content-type": "application/json"}
+    )
+    assert declared.status_code == 413 and declared.json()["detail"][0]["loc"] == ["body"]
+
+    def chunks():  # no Content-Length: httpx sends it chunked
+        yield b"{}"
+        for _ in range(MAX_BODY_BYTES // 2**20 + 1):
+            yield b" " * 2**20
+
+    streamed = api.post(
+        "/api/evaluate", content=chunks(), headers={"content-type": "application/json"}
+    )
+    assert streamed.status_code == 413 and "bytes allowed" in streamed.json()["detail"][0]["msg"]
+    assert api.post("/api/evaluate", json={}).status_code == 200
