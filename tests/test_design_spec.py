@@ -44,6 +44,7 @@ def test_partial_update_keeps_base():
         ({"mode": "x"}, "mode: expected one of paper, consistent"),
         ({"preset": "nope"}, "preset: expected one of"),
         ({"alfa_deg": 72}, "design: unknown key"),
+        ({"preset": "adl-gates"}, "mode: paper mode enumerates 2\\^N branch combinations and takes at most 12 poses, got 3240"),
         ([], "design: expected a JSON object"),
     ],
 )
@@ -59,3 +60,8 @@ def test_design_file(tmp_path):
     f.write_text("{nope")
     with pytest.raises(ValueError, match="invalid JSON"):
         load_design_file(f)
+
+
+def test_region_design_in_consistent_mode_is_accepted():
+    d = design_spec_from_json({"preset": "adl-gates", "mode": "consistent"})
+    assert len(d.poses) == 3240

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .indicator import MODES, RANGE_MEASURES, SPREADS
+from .indicator import MAX_ENUMERATED_POSES, MODES, RANGE_MEASURES, SPREADS
 from .poses import (
     PRESETS,
     REGIONS,
@@ -97,6 +97,11 @@ def make_design(
         poses = named_pose_set(preset, axial=axial)
     else:
         preset = None
+    if mode == "paper" and len(poses) > MAX_ENUMERATED_POSES:
+        raise ValueError(
+            f"mode: paper mode enumerates 2^N branch combinations and takes at most "
+            f"{MAX_ENUMERATED_POSES} poses, got {len(poses)} ({poses.source}); use mode consistent"
+        )
     if body is not None and not isinstance(body, str):
         raise ValueError(f"body: expected a mesh file path or null, got {body!r}")
     return DesignSpec(alpha, beta1, beta2, axial, preset, poses, mode, spread, range_measure, body)

@@ -1,4 +1,9 @@
-"""JSON reports shared by the CLI, the HTTP API and the GUI readout (degrees and metres)."""
+"""JSON reports shared by the CLI, the HTTP API and the GUI readout (degrees and metres).
+
+The kinematics reports are re-exported here. Those that need the body (``clearance``,
+``mount``, ``design_report``) live in their submodules, so that importing the kinematics
+reports does not import trimesh.
+"""
 
 from .design import (
     best_to_json,
