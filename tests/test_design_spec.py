@@ -44,7 +44,6 @@ def test_partial_update_keeps_base():
         ({"mode": "x"}, "mode: expected one of paper, consistent"),
         ({"preset": "nope"}, "preset: expected one of"),
         ({"alfa_deg": 72}, "design: unknown key"),
-        ({"preset": "adl-gates"}, "mode: paper mode enumerates 2\\^N branch combinations and takes at most 12 poses, got 3240"),
         ([], "design: expected a JSON object"),
     ],
 )
@@ -62,6 +61,17 @@ def test_design_file(tmp_path):
         load_design_file(f)
 
 
-def test_region_design_in_consistent_mode_is_accepted():
-    d = design_spec_from_json({"preset": "adl-gates", "mode": "consistent"})
+def test_region_design_is_evaluable_only_in_consistent_mode(tmp_path):
+    from yanarm_core.design_spec import check_evaluable
+
+    d = check_evaluable(design_spec_from_json({"preset": "adl-gates", "mode": "consistent"}))
     assert len(d.poses) == 3240
+    paper = design_spec_from_json({"preset": "adl-gates"})  # fine for IK alone
+    with pytest.raises(
+        ValueError, match=r"mode: paper mode enumerates 2\^N .* at most 12 poses, got 3240"
+    ):
+        check_evaluable(paper)
+    f = tmp_path / "d.json"
+    f.write_text(json.dumps({"preset": "adl-gates"}))
+    with pytest.raises(ValueError, match="use mode consistent"):
+        load_design_file(f)

@@ -97,14 +97,24 @@ def make_design(
         poses = named_pose_set(preset, axial=axial)
     else:
         preset = None
-    if mode == "paper" and len(poses) > MAX_ENUMERATED_POSES:
-        raise ValueError(
-            f"mode: paper mode enumerates 2^N branch combinations and takes at most "
-            f"{MAX_ENUMERATED_POSES} poses, got {len(poses)} ({poses.source}); use mode consistent"
-        )
     if body is not None and not isinstance(body, str):
         raise ValueError(f"body: expected a mesh file path or null, got {body!r}")
     return DesignSpec(alpha, beta1, beta2, axial, preset, poses, mode, spread, range_measure, body)
+
+
+def check_evaluable(spec: DesignSpec) -> DesignSpec:
+    """Refuse a design whose AR_op cannot be computed: paper mode on more than 12 poses.
+
+    A design that only serves IK (``POST /api/ik``) may hold any pose set; the shared design
+    of the explorer must be evaluable, so it is checked on every update.
+    """
+    if spec.mode == "paper" and len(spec.poses) > MAX_ENUMERATED_POSES:
+        raise ValueError(
+            f"mode: paper mode enumerates 2^N branch combinations and takes at most "
+            f"{MAX_ENUMERATED_POSES} poses, got {len(spec.poses)} ({spec.poses.source}); "
+            "use mode consistent"
+        )
+    return spec
 
 
 def default_design() -> DesignSpec:
@@ -188,4 +198,4 @@ def load_design_file(path: str | Path) -> DesignSpec:
         raise ValueError(
             f"design file {p.name!r}: invalid JSON ({exc.msg} at line {exc.lineno})"
         ) from exc
-    return design_spec_from_json(obj)
+    return check_evaluable(design_spec_from_json(obj))

@@ -11,7 +11,7 @@ import threading
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from yanarm_core.design_spec import DesignSpec, design_spec_from_json
+from yanarm_core.design_spec import DesignSpec, check_evaluable, design_spec_from_json
 
 Subscriber = Callable[[DesignSpec], None]
 
@@ -65,7 +65,7 @@ class SharedDesign:
                 message names the field). The current design is left unchanged.
         """
         with self._lock:
-            spec = self._resolve(spec_or_changes)
+            spec = check_evaluable(self._resolve(spec_or_changes))
             self._spec = spec
             self._version += 1
             subscribers = tuple(self._subscribers)
