@@ -53,12 +53,24 @@ WS_MAX_BROWSER_MESSAGE_BYTES = 64 * 1024 * 1024
 START_TIMEOUT_S = 120.0
 
 
+#: The page title browsers show for the explorer (viser's page says "Viser").
+PAGE_TITLE = "yanarm design explorer"
+
+
 def viser_index_html() -> bytes:
     """viser's self-contained client page (819 KB; the JS is embedded, no CDN)."""
     return (Path(viser.__file__).parent / "client" / "build" / "index.html").read_bytes()
 
 
-def _start_viser(port: int) -> viser.ViserServer:
+def explorer_page_html() -> bytes:
+    """viser's client page under the explorer's title."""
+    return viser_index_html().replace(
+        b"<title>Viser</title>", f"<title>{PAGE_TITLE}</title>".encode(), 1
+    )
+
+
+def start_internal_viser(port: int) -> viser.ViserServer:
+    """A viser server on the loopback interface (port 0: a free one), without its banner."""
     # viser prints a banner with its internal URL even with verbose=False; users should see
     # only the public URL, so the banner goes to the debug log.
     banner = io.StringIO()
@@ -84,7 +96,7 @@ def start_live_objects(
     spec: DesignSpec, body: BodyModel, field: ClearanceField, viser_port: int
 ) -> LiveObjects:
     """Start viser on its internal port and the explorer on it, following a new shared design."""
-    server = _start_viser(viser_port)
+    server = start_internal_viser(viser_port)
     try:
         shared = SharedDesign(spec)
         explorer = Explorer(server, shared, body, field)
@@ -138,7 +150,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for router in ROUTERS:
         app.include_router(router, prefix="/api")
 
-    page = viser_index_html()
+    page = explorer_page_html()
     page_gzip = gzip.compress(page, compresslevel=6)
 
     @app.get("/", include_in_schema=False)

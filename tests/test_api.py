@@ -26,7 +26,7 @@ from scipy.spatial.transform import Rotation
 from app.api.errors import install_error_handlers, loc_from_message
 from app.cli.main import main as cli_main
 from app.settings import Settings
-from app.web import BackgroundServer
+from app.web import PAGE_TITLE, BackgroundServer
 from yanarm_core.poses import MAX_POSES
 from yanarm_core.sweep import MAX_SWEEP_SAMPLES
 
@@ -76,7 +76,7 @@ def test_page_docs_and_openapi_share_the_origin(api: httpx.Client) -> None:
     page = api.get("/")
     assert page.status_code == 200
     assert page.headers["content-type"].startswith("text/html")
-    assert b"<title>Viser</title>" in page.content
+    assert f"<title>{PAGE_TITLE}</title>".encode() in page.content
     assert api.get("/docs").status_code == 200
     paths = set(api.get("/openapi.json").json()["paths"])
     assert {

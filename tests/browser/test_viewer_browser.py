@@ -25,7 +25,7 @@ import pytest
 
 from app.snapshot import open_viewer, readout_ar_op, settled_screenshot
 from app.viewer.controls import ALPHA_LABEL
-from app.web import _start_viser
+from app.web import PAGE_TITLE, start_internal_viser
 
 from .conftest import VIEWPORT
 from .viewer_page import (
@@ -70,7 +70,7 @@ def _warm_fraction(pixels: np.ndarray) -> float:
 
 def test_page_loads_through_the_proxy_and_connects(viewer, api: httpx.Client) -> None:
     page = viewer
-    assert page.title() == "Viser"
+    assert page.title() == PAGE_TITLE
     assert page.locator("canvas").count() >= 1
     assert wait_until(lambda: api.get("/api/health").json()["viewers"] >= 1)
     assert readout_ar_op(page) == _api_ar_op(api, 72.0)
@@ -79,7 +79,7 @@ def test_page_loads_through_the_proxy_and_connects(viewer, api: httpx.Client) ->
 def test_canvas_shows_the_body_compared_with_a_blank_scene(viewer, browser) -> None:
     page = viewer
     shown = png_array(settled_screenshot(page))
-    blank_server = _start_viser(0)  # the same client with an empty scene: the blank page
+    blank_server = start_internal_viser(0)  # the same client with an empty scene: the blank page
     try:
         blank_page = browser.new_page(viewport=page.viewport_size)
         blank_page.goto(f"http://127.0.0.1:{blank_server.get_port()}/?fixedDpr=1&hideViserLogo")
