@@ -263,6 +263,8 @@ def test_put_design_switches_between_poses_and_preset(
     poses = [{"name": "p", "plane_deg": 45, "elevation_deg": 60}]
     with_poses = api.put("/api/design", json={"poses": poses}).json()
     assert with_poses["preset"] is None and [p["name"] for p in with_poses["poses"]] == ["p"]
+    again = api.put("/api/design", json=with_poses)  # what GET returns can be PUT back
+    assert again.status_code == 200 and again.json() == with_poses
     back = api.put("/api/design", json={"preset": "adl-namdari"}).json()
     assert back["preset"] == "adl-namdari" and back["poses"] is None
 

@@ -43,7 +43,11 @@ class _Strict(BaseModel):
 
 
 class PoseIn(_Strict):
-    """A target pose: ISB globe angles (deg) or a rotation matrix in J (pose-file format)."""
+    """A target pose: ISB globe angles (deg) or a rotation matrix in J (pose-file format).
+
+    Reports (and ``GET /api/design``) carry both for each pose; the matrix then wins, as in
+    the core's pose-file reader, so a design read back can be sent again unchanged.
+    """
 
     name: str | None = Field(None, max_length=MAX_POSE_NAME_CHARS, description="label")
     plane_deg: float | None = Field(
@@ -60,10 +64,7 @@ class PoseIn(_Strict):
     )
 
     @model_validator(mode="after")
-    def _one_form(self) -> PoseIn:
-        globe = self.plane_deg is not None or self.elevation_deg is not None
-        if self.rotation is not None and (globe or self.axial_deg is not None):
-            raise ValueError("give either rotation or the globe angles, not both")
+    def _complete(self) -> PoseIn:
         if self.rotation is None and (self.plane_deg is None or self.elevation_deg is None):
             raise ValueError("needs plane_deg and elevation_deg (axial_deg optional) or rotation")
         return self
