@@ -79,10 +79,13 @@ async def proxy_websocket(browser: WebSocket, upstream_url: str) -> None:
             asyncio.create_task(_browser_to_viser(browser, upstream)),
             asyncio.create_task(_viser_to_browser(upstream, browser)),
         ]
-        # Whichever side closes first ends the session; the other pump is cancelled.
-        _, pending = await asyncio.wait(pumps, return_when=asyncio.FIRST_COMPLETED)
-        for task in pending:
-            task.cancel()
-        await asyncio.gather(*pending, return_exceptions=True)
+        try:
+            # Whichever side closes first ends the session.
+            await asyncio.wait(pumps, return_when=asyncio.FIRST_COMPLETED)
+        finally:
+            # The other pump is cancelled, also when this handler itself is (shutdown).
+            for task in pumps:
+                task.cancel()
+            await asyncio.gather(*pumps, return_exceptions=True)
     with contextlib.suppress(*_BROWSER_GONE):
         await browser.close()
