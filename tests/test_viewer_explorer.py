@@ -344,12 +344,17 @@ def test_a_region_design_shows_capped_ghosts_or_the_cores_refusal(explorer):
     ghosts = np.asarray(ex.scene.handles["ghosts"].batched_wxyzs)
     assert len(ghosts) == 64
     assert "... (" in ex.controls.readout.content  # the pose lists are cut short
-    # The paper mode enumerates 2^N combinations: the core refuses, the page says why.
-    ex.shared.update({"mode": "paper"})
+    # The paper mode enumerates 2^N combinations: the shared design refuses it, the page says
+    # why, the dropdown goes back and the readout keeps the consistent-mode result.
+    before = ex.controls.readout.content
+    with pytest.raises(ValueError, match="use mode consistent"):
+        ex.shared.update({"mode": "paper"})
+    ex.controls.mode.value = "paper"  # as if chosen in the page
     settle(ex)
-    assert "| AR_op | not computed |" in ex.controls.readout.content
-    assert "consistent" in ex.controls.status.content
-    ex.shared.update({"preset": "aaos"})
+    assert "Not applied" in ex.controls.status.content and "consistent" in ex.controls.status.content
+    assert ex.controls.mode.value == "consistent" and ex.shared.get().mode == "consistent"
+    assert ex.controls.readout.content == before
+    ex.shared.update({"preset": "aaos", "mode": "paper"})
     settle(ex)
     assert readout_ar_op(ex) == pytest.approx(core_ar_op_deg(72.0), abs=0.005)
 
