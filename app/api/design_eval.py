@@ -13,7 +13,7 @@ from fastapi import APIRouter
 
 from yanarm_core.coverage import coverage
 from yanarm_core.design_spec import DesignSpec, design_spec_from_json
-from yanarm_core.evaluate import evaluate_design
+from yanarm_core.evaluate import evaluate_spec
 from yanarm_core.poses import named_pose_set, pose_records_to_set
 from yanarm_core.report import coverage_to_json, sweep_to_json
 from yanarm_core.sweep import alpha_grid, sweep_alpha
@@ -61,9 +61,7 @@ def coverage_of_targets(req: CoverageRequest) -> ReportResponse:
     if req.intervals_deg is not None:
         intervals = np.radians(np.asarray(req.intervals_deg, dtype=float))
     else:
-        evaluation = evaluate_design(
-            spec.alpha, spec.poses, beta1=spec.beta1, beta2=spec.beta2, **_options(spec)
-        )
+        evaluation = evaluate_spec(spec)
         if evaluation.best is None:
             raise ValueError(
                 "intervals_deg: the design has no feasible branch combination on its own poses "
