@@ -3,8 +3,8 @@
 The page loads through the websocket proxy, the canvas shows the body, moving the alpha
 slider with the mouse changes the AR_op readout (to the API's own number) and the scene, two
 pages stay in sync, ``PUT /api/design`` moves every page, a reload shows the current design,
-the default view matches the image snapshot under ``tests/snapshots/``, and ``yanarm serve``
-stops cleanly with a viewer connected.
+the default view matches the image snapshot under ``tests/snapshots/``, ``yanarm serve``
+stops cleanly with a viewer connected, and ``yanarm snapshot`` writes a picture of the view.
 
 Refresh the snapshots with ``YANARM_UPDATE_SNAPSHOTS=1 pytest tests/browser`` after a change
 to the scene that is meant to change the picture (and look at the new PNGs before committing).
@@ -175,3 +175,21 @@ def test_serve_stops_cleanly_with_a_viewer_connected(browser, sdf_cache_dir) -> 
     _, stderr = proc.communicate()
     assert code == 0, stderr
     assert "Traceback" not in stderr
+
+
+def test_snapshot_command_writes_the_view(sdf_cache_dir, tmp_path) -> None:
+    design = tmp_path / "design.json"
+    design.write_text('{"alpha_deg": 95, "beta1_deg": 10}')
+    out = tmp_path / "view.png"
+    done = subprocess.run(
+        [sys.executable, "-m", "app.cli.main", "snapshot", "--out", str(out)]
+        + ["--design", str(design), "--width", "720", "--height", "450"]
+        + ["--cache-dir", str(sdf_cache_dir)],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert done.returncode == 0, done.stderr
+    pixels = png_array(out.read_bytes())
+    assert pixels.shape == (450, 720, 3)
+    assert _warm_fraction(pixels) > 0.01  # the body is in the picture, not a blank page
