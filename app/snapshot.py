@@ -42,7 +42,7 @@ NOTIFICATIONS_SELECTOR = ".mantine-Notifications-root"
 #: Screenshot sizes accepted (pixels).
 MIN_SIZE_PX, MAX_SIZE_PX = 64, 4096
 #: How long to wait for the page (seconds).
-PAGE_TIMEOUT_S = 30.0
+PAGE_TIMEOUT_S = 60.0
 #: How long to wait for the picture to settle before taking the last shot (seconds).
 SETTLE_TIMEOUT_S = 30.0
 #: Animation frames between the shots compared while settling.

@@ -46,9 +46,9 @@ UPDATE_ENV = "YANARM_UPDATE_SNAPSHOTS"
 #: The scene changes visibly when at least this share of its pixels changes (a link arc and
 #: a patch moving cover far more; rasteriser noise between two frames is ~0).
 SCENE_CHANGED_FRACTION = 0.002
-#: An image matches its snapshot when at most this share of pixels differs by more than the
+#: A scene matches its snapshot when at most this share of pixels differs by more than the
 #: pixel tolerance (software rendering is deterministic here; the margin absorbs anti-aliasing).
-SNAPSHOT_MAX_DIFFERING = 0.01
+SNAPSHOT_MAX_DIFFERING = 0.005
 #: Warm (skin-tone) pixels in the scene: the body's colour over the white background.
 WARM_MIN_RED_MINUS_BLUE = 25
 
@@ -139,7 +139,7 @@ def test_a_reload_shows_the_current_design(viewer, api: httpx.Client, web_server
     assert wait_for_ar_op(page, expected) == expected
 
 
-def test_default_view_matches_the_snapshot(viewer) -> None:
+def test_default_view_matches_the_snapshot(viewer, api: httpx.Client) -> None:
     png = settled_screenshot(viewer)
     path = SNAPSHOT_DIR / "default-design.png"
     if os.environ.get(UPDATE_ENV) == "1":
@@ -147,10 +147,18 @@ def test_default_view_matches_the_snapshot(viewer) -> None:
         path.write_bytes(png)
         pytest.skip(f"{UPDATE_ENV}=1: wrote {path.name}")
     assert path.exists(), f"{path.name} is missing; run with {UPDATE_ENV}=1 to create it"
-    shot = png_array(png)
-    reference = png_array(path.read_bytes())
+    # The 3-D scene is compared (software WebGL renders it the same way every time); the
+    # control panel's text depends on the system's fonts.
+    region = _region(scene_clip(viewer))
+    shot, reference = png_array(png), png_array(path.read_bytes())
     assert shot.shape == reference.shape
-    assert differing_fraction(shot, reference) <= SNAPSHOT_MAX_DIFFERING
+    assert differing_fraction(shot[region], reference[region]) <= SNAPSHOT_MAX_DIFFERING
+    # And the comparison can tell designs apart: another alpha is well over the tolerance.
+    assert api.put("/api/design", json={"alpha_deg": 120.0}).status_code == 200
+    expected = _api_ar_op(api, 120.0)
+    assert wait_for_ar_op(viewer, expected) == expected
+    other = png_array(settled_screenshot(viewer))
+    assert differing_fraction(other[region], reference[region]) > SNAPSHOT_MAX_DIFFERING
 
 
 def test_serve_stops_cleanly_with_a_viewer_connected(browser, sdf_cache_dir) -> None:
