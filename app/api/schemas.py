@@ -210,10 +210,6 @@ class DesignPut(DesignIn):
         obj = self.model_dump(include=set(DESIGN_KEYS) - {"poses"}, exclude_unset=True)
         if "poses" in self.model_fields_set:
             obj["poses"] = None if self.poses is None else [p.record() for p in self.poses]
-        # One source of poses: a new preset drops explicit poses and vice versa, otherwise the
-        # merge with the current design would keep the old source.
-        if obj.get("preset") is not None and "poses" not in obj:
-            obj["poses"] = None
-        if obj.get("poses") is not None and "preset" not in obj:
-            obj["preset"] = None
+        # A preset or poses replaces the current source of poses: the core's merge with the
+        # current design (design_spec_from_json with a base) decides, as for the GUI.
         return obj
