@@ -1,7 +1,7 @@
 """yanarm_core: kinematics and design optimisation of the YANARM glenohumeral 3R mechanism.
 
 NumPy only (trimesh/scipy for the body and distances); radians and metres; leading batch
-axes everywhere. Conventions: see ``CONVENTIONS.md`` summarised in the README.
+axes everywhere. Conventions: ``docs/CONVENTIONS.md``, summarised in the README.
 """
 
 from .coverage import Coverage, angles_in_intervals, check_intervals, coverage
