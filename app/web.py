@@ -30,7 +30,7 @@ from fastapi import FastAPI, Request, WebSocket
 from fastapi.responses import Response
 from starlette.concurrency import run_in_threadpool
 
-from yanarm_core.body import BodyModel, default_body, load_body
+from yanarm_core.body import BodyModel, body_from_path
 from yanarm_core.clearance import ClearanceField, clearance_field
 from yanarm_core.design_spec import DesignSpec, default_design, load_design_file
 
@@ -87,11 +87,6 @@ def design_from_settings(settings: Settings) -> DesignSpec:
     return load_design_file(settings.design_file)
 
 
-def body_of(spec: DesignSpec) -> BodyModel:
-    """The design's body: its mesh file, or the default body."""
-    return default_body() if spec.body is None else load_body(spec.body)
-
-
 def start_live_objects(
     spec: DesignSpec, body: BodyModel, field: ClearanceField, viser_port: int
 ) -> LiveObjects:
@@ -126,7 +121,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     """
     settings = settings or Settings()
     spec = design_from_settings(settings)
-    body = body_of(spec)
+    body = body_from_path(spec.body)
     field = clearance_field(body, cache_dir=settings.cache_dir)
 
     @asynccontextmanager

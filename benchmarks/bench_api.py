@@ -3,7 +3,8 @@
 Runs ``yanarm serve`` in its own process on a free loopback port and drives it with an
 asyncio load generator (raw HTTP/1.1 keep-alive connections, no client library overhead).
 Baselines measured in the same run: the same evaluation called in-process (the core plus the
-JSON report, no HTTP), and ``GET /api/health`` (the framework's own cost per request).
+JSON report, no HTTP), with and without the clearance JL, and ``GET /api/health`` (the
+framework's own cost per request).
 Memory is the server process's resident set, idle and with 5 headless chromium instances
 connected to the viewer (each a separate browser process).
 
@@ -32,9 +33,14 @@ import httpx
 
 from app.api.responses import ReportResponse
 from app.cli.cmd_evaluate import evaluation_payload
+from yanarm_core.body import body_from_path
+from yanarm_core.clearance import clearance_field
 from yanarm_core.design_spec import design_spec_from_json
 
-EVALUATE_BODY = b"{}"  # the default design: alpha 72, beta 0, preset aaos
+#: The default design (alpha 72, beta 0, preset aaos) with JL to the default body, as the CLI.
+EVALUATE_BODY = b"{}"
+#: The same without the clearance (``yanarm evaluate --no-clearance``).
+EVALUATE_NO_JL_BODY = b'{"clearance": false}'
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -42,14 +48,16 @@ def percentile(values: list[float], q: float) -> float:
     return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
 
 
-def in_process_baseline(n: int) -> list[float]:
+def in_process_baseline(n: int, cache_dir: str, clearance: bool) -> list[float]:
     """Seconds per call of what the endpoint does, without HTTP: parse, evaluate, serialise."""
+    body = body_from_path(None) if clearance else None
+    field = clearance_field(body, cache_dir=cache_dir) if clearance else None
     times = []
     response = ReportResponse(content=None)
     for _ in range(n):
         t0 = time.perf_counter()
         spec = design_spec_from_json(json.loads(EVALUATE_BODY))
-        response.render(evaluation_payload(spec))
+        response.render(evaluation_payload(spec, body=body, field=field))
         times.append(time.perf_counter() - t0)
     return times
 
@@ -158,29 +166,30 @@ def main() -> int:
     parser.add_argument("--browsers", type=int, default=5, help="for the memory figure")
     args = parser.parse_args()
 
-    base = [t * 1e3 for t in in_process_baseline(2000)]
-    base_p50 = statistics.median(base)
     cache_dir = os.environ.get("YANARM_CACHE_DIR") or tempfile.mkdtemp(prefix="yanarm-bench-")
+    baselines = {
+        clearance: [t * 1e3 for t in in_process_baseline(1000, cache_dir, clearance)]
+        for clearance in (True, False)
+    }
+    base_p50 = {k: statistics.median(v) for k, v in baselines.items()}
     proc, url = start_server(cache_dir)
     try:
         idle_mb = rss_mb(proc.pid)
         load(url, "POST", "/api/evaluate", EVALUATE_BODY, 2, 1.0)  # warm-up
         rows = []
-        for label, method, path, body, conc in (
-            ("GET /api/health, 1 connection", "GET", "/api/health", b"", 1),
-            ("POST /api/evaluate, 1 connection", "POST", "/api/evaluate", EVALUATE_BODY, 1),
-            ("GET /api/health, concurrent", "GET", "/api/health", b"", args.concurrency),
-            (
-                "POST /api/evaluate, concurrent",
-                "POST",
-                "/api/evaluate",
-                EVALUATE_BODY,
-                args.concurrency,
-            ),
-        ):
-            lat, rps = load(url, method, path, body, conc, args.seconds)
-            lat_ms = [v * 1e3 for v in lat]
-            rows.append((label, conc, statistics.median(lat_ms), percentile(lat_ms, 0.95), rps))
+        evaluate = "POST /api/evaluate"
+        phases = (
+            ("GET /api/health", "GET", "/api/health", b"", None),
+            (f"{evaluate} with JL", "POST", "/api/evaluate", EVALUATE_BODY, True),
+            (f"{evaluate} without JL", "POST", "/api/evaluate", EVALUATE_NO_JL_BODY, False),
+        )
+        for conc in (1, args.concurrency):
+            for label, method, path, body, clearance in phases:
+                lat, rps = load(url, method, path, body, conc, args.seconds)
+                lat_ms = [v * 1e3 for v in lat]
+                p50 = statistics.median(lat_ms)
+                ratio = "-" if clearance is None else f"{p50 / base_p50[clearance]:.1f}"
+                rows.append((label, conc, p50, percentile(lat_ms, 0.95), rps, ratio))
         with_browsers_mb, after_mb = memory_with_browsers(url, proc.pid, args.browsers)
     finally:
         proc.send_signal(signal.SIGTERM)
@@ -189,12 +198,15 @@ def main() -> int:
     print(f"\nHTTP API benchmark ({os.cpu_count()} cores, {args.seconds:g} s per phase)\n")
     print("| measurement | connections | p50 ms | p95 ms | requests/s | p50 / in-process |")
     print("|---|---:|---:|---:|---:|---:|")
-    print(
-        f"| in-process evaluate (baseline: core + JSON) | - | {base_p50:.3f} | "
-        f"{percentile(base, 0.95):.3f} | {1e3 / base_p50:.0f} | 1.0 |"
-    )
-    for label, conc, p50, p95, rps in rows:
-        print(f"| {label} | {conc} | {p50:.2f} | {p95:.2f} | {rps:.0f} | {p50 / base_p50:.1f} |")
+    for clearance, times in baselines.items():
+        label = "with JL" if clearance else "without JL"
+        print(
+            f"| in-process evaluate {label} (baseline: core + JSON, no HTTP) | - | "
+            f"{base_p50[clearance]:.3f} | {percentile(times, 0.95):.3f} | "
+            f"{1e3 / base_p50[clearance]:.0f} | 1.0 |"
+        )
+    for label, conc, p50, p95, rps, ratio in rows:
+        print(f"| {label} | {conc} | {p50:.2f} | {p95:.2f} | {rps:.0f} | {ratio} |")
     print("\n| server memory (RSS) | MB |")
     print("|---|---:|")
     print(f"| idle, no viewer | {idle_mb:.0f} |")

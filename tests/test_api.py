@@ -10,6 +10,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import os
 import re
 import signal
 import socket
@@ -28,6 +29,7 @@ from app.cli.main import main as cli_main
 from app.settings import Settings
 from app.web import PAGE_TITLE, BackgroundServer
 from yanarm_core.poses import MAX_POSES
+from yanarm_core.sdf import CACHE_ENV
 from yanarm_core.sweep import MAX_SWEEP_SAMPLES
 
 #: Agreement of independently computed rotations and angles (floating point, not physics).
@@ -172,6 +174,23 @@ def test_evaluate_matches_brute_force_over_branch_combinations(
     np.testing.assert_allclose(
         best["intervals_deg"], np.stack([chosen.min(0), chosen.max(0)], axis=1), atol=1e-7
     )
+
+
+@pytest.mark.parametrize("cli_flags", [[], ["--no-clearance"]])
+def test_evaluate_is_the_cli_json_report(api: httpx.Client, sdf_cache_dir, cli_flags) -> None:
+    design = ["--alpha", "81.5", "--beta1", "12", "--preset", "adl-namdari"]
+    cli = subprocess.run(
+        [sys.executable, "-m", "app.cli.main", "evaluate", *design, "--json", *cli_flags],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, CACHE_ENV: str(sdf_cache_dir)},  # the server's SDF grid
+        check=True,
+    )
+    body = {"alpha_deg": 81.5, "beta1_deg": 12, "preset": "adl-namdari"}
+    served = _post(api, "/api/evaluate", {**body, "clearance": not cli_flags})
+    assert served == json.loads(cli.stdout)
+    assert ("jl_m" in served) == (not cli_flags)
 
 
 def test_evaluate_with_no_options_is_the_default_design(api: httpx.Client) -> None:

@@ -7,9 +7,10 @@ files are) and answered with the CLI's ``--json`` report of the same core call.
 from __future__ import annotations
 
 import math
+from typing import Annotated
 
 import numpy as np
-from fastapi import APIRouter
+from fastapi import APIRouter, Depends
 
 from yanarm_core.coverage import coverage
 from yanarm_core.design_spec import DesignSpec, design_spec_from_json
@@ -19,6 +20,7 @@ from yanarm_core.report import coverage_to_json, sweep_to_json
 from yanarm_core.sweep import alpha_grid, sweep_alpha
 
 from ..cli.cmd_evaluate import evaluation_payload
+from .deps import LiveObjects, live_objects
 from .responses import ReportResponse
 from .schemas import CoverageRequest, EvaluateRequest, SweepRequest
 
@@ -29,10 +31,15 @@ def _options(spec: DesignSpec) -> dict[str, str]:
     return {"mode": spec.mode, "spread": spec.spread, "range_measure": spec.range_measure}
 
 
-@router.post("/evaluate", summary="AR_op, ranges, intervals and branches of one design")
-def evaluate(req: EvaluateRequest) -> ReportResponse:
+@router.post("/evaluate", summary="AR_op, ranges, intervals, branches and JL of one design")
+def evaluate(
+    req: EvaluateRequest, live: Annotated[LiveObjects, Depends(live_objects)]
+) -> ReportResponse:
     # The CLI's own payload function: `yanarm evaluate --json` and this endpoint cannot differ.
-    return ReportResponse(evaluation_payload(design_spec_from_json(req.design_json())))
+    spec = design_spec_from_json(req.design_json())
+    if not req.clearance:
+        return ReportResponse(evaluation_payload(spec))
+    return ReportResponse(evaluation_payload(spec, body=live.body, field=live.field))
 
 
 @router.post("/sweep", summary="AR_op over a grid of link angles alpha (paper Fig. 4)")

@@ -142,7 +142,13 @@ class IKRequest(MountIn, PosesIn):
 
 
 class EvaluateRequest(DesignIn):
-    """A design to score with AR_op (paper section 3)."""
+    """A design to score with AR_op (paper section 3), and its clearance JL to the body."""
+
+    clearance: bool = Field(
+        True,
+        description="include JL to the server's body (as `yanarm evaluate`; false: "
+        "as `--no-clearance`)",
+    )
 
 
 class SweepRequest(DesignIn):

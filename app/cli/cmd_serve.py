@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import faulthandler
+import io
 import ipaddress
 import sys
 from pathlib import Path
@@ -47,8 +50,17 @@ def _is_loopback(host: str) -> bool:
         return False
 
 
+def _enable_fault_handler() -> None:
+    # A crash in native code (numpy, embree, trimesh) then leaves the Python stacks of every
+    # thread on stderr instead of a bare exit status. Needs a real stderr file descriptor.
+    with contextlib.suppress(io.UnsupportedOperation, AttributeError, ValueError):
+        faulthandler.enable(file=sys.stderr)
+
+
 def run(args: argparse.Namespace) -> int:
     from ..web import WebServer, bind_socket, create_app
+
+    _enable_fault_handler()
 
     settings = settings_from_args(args)
     # The port first: a busy port fails at once, before seconds of loading the body.
