@@ -38,6 +38,7 @@ from .api import ROUTERS
 from .api.body_limit import install_body_limit
 from .api.deps import LiveObjects
 from .api.errors import install_error_handlers
+from .offline_docs import install_offline_docs
 from .proxy import proxy_websocket
 from .settings import VISER_INTERNAL_HOST, Settings
 from .viewer import Explorer, SharedDesign
@@ -139,7 +140,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         description="Degrees and metres in, the same JSON as the CLI's `--json` out. "
         "Bad input is a 422 whose `detail[].loc` names the field.",
         lifespan=lifespan,
+        docs_url=None,  # served by install_offline_docs, without a CDN
     )
+    install_offline_docs(app)
     install_error_handlers(app)
     install_body_limit(app)
     for router in ROUTERS:

@@ -74,6 +74,16 @@ def test_health_reports_ok_and_version(api: httpx.Client) -> None:
     assert body["viewers"] >= 0
 
 
+def test_docs_page_needs_no_cdn(api: httpx.Client) -> None:
+    docs = api.get("/docs")
+    assert docs.status_code == 200 and "cdn" not in docs.text.lower()
+    scripts = re.findall(r'(?:src|href)="(/docs-static/[^"]+)"', docs.text)
+    assert any(s.endswith("swagger-ui-bundle.js") for s in scripts)
+    for asset in scripts:
+        got = api.get(asset)
+        assert got.status_code == 200 and len(got.content) > 500, asset
+
+
 def test_page_docs_and_openapi_share_the_origin(api: httpx.Client) -> None:
     page = api.get("/")
     assert page.status_code == 200
