@@ -7,7 +7,6 @@ GUI, so the three cannot drift apart. The JSON form speaks degrees (``*_deg``).
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,7 +21,13 @@ from .poses import (
     pose_records_to_set,
     pose_set_to_json,
 )
-from .validation import check_alpha, check_angle_range, check_choice, check_finite
+from .validation import (
+    check_alpha,
+    check_angle_range,
+    check_choice,
+    check_finite,
+    parse_json_text,
+)
 
 #: The built-in default design: the paper's optimum alpha = 72 deg, mount beta = 0, AAOS poses.
 DEFAULT_ALPHA_DEG = 72.0
@@ -192,10 +197,5 @@ def load_design_file(path: str | Path) -> DesignSpec:
         raise ValueError(f"design file {str(p)!r}: cannot be read ({exc.strerror})") from exc
     except UnicodeDecodeError as exc:
         raise ValueError(f"design file {p.name!r}: not UTF-8 text") from exc
-    try:
-        obj = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ValueError(
-            f"design file {p.name!r}: invalid JSON ({exc.msg} at line {exc.lineno})"
-        ) from exc
+    obj = parse_json_text(text, f"design file {p.name!r}")
     return check_evaluable(design_spec_from_json(obj))

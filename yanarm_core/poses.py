@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +23,7 @@ from numpy.typing import ArrayLike
 from .globe import globe_from_rotation, rotation_from_globe
 from .so3 import Array
 from .tolerances import GRID_STEP_TOL
-from .validation import check_count, check_finite, check_rotation_matrix
+from .validation import check_count, check_finite, check_rotation_matrix, parse_json_text
 
 #: Largest pose set accepted anywhere (the HTTP API's per-request limit too).
 MAX_POSES = 10_000
@@ -254,12 +253,7 @@ def pose_set_from_bytes(data: bytes, filename: str) -> PoseSet:
     except UnicodeDecodeError as exc:
         raise ValueError(f"poses file {filename!r}: not UTF-8 text") from exc
     if suffix == ".json":
-        try:
-            obj = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ValueError(
-                f"poses file {filename!r}: invalid JSON ({exc.msg} at line {exc.lineno})"
-            ) from exc
+        obj = parse_json_text(text, f"poses file {filename!r}")
         return pose_set_from_json(obj, filename)
     if suffix == ".csv":
         return _pose_set_from_csv(text, filename)

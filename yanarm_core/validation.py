@@ -5,6 +5,7 @@ bad *input* reaches this module.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterable
 
 import numpy as np
@@ -103,3 +104,11 @@ def check_count(name: str, n: int, lo: int, hi: int, what: str = "items") -> int
     if n < lo or n > hi:
         raise ValueError(f"{name}: expected {lo} to {hi} {what}, got {n}")
     return n
+
+
+def parse_json_text(text: str, what: str) -> object:
+    """``json.loads`` whose error names the file (``what``), the reason and the line."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{what}: invalid JSON ({exc.msg} at line {exc.lineno})") from exc
