@@ -126,3 +126,11 @@ def test_paper_t2_range_contains_gimbal_lock():
     cov = coverage(np.radians(72), R[None], paper_intervals())
     assert cov.covered.all()
     assert np.min(solve_ik(np.radians(72), R).singularity_margin) < 1e-6
+
+
+def test_own_optimum_covers_little_of_everyday_motion():
+    """README: the aaos optimum at alpha 72 covers about 1 % of the Gates region, not the rest pose."""
+    a = np.radians(72)
+    best = evaluate_design(a, preset_pose_set("aaos")).best
+    assert 0.005 < coverage(a, named_pose_set("adl-gates"), best.intervals).fraction < 0.02
+    assert not coverage(a, np.eye(3)[None], best.intervals).covered[0]
