@@ -28,13 +28,11 @@ from .geometry import (
     check_intervals_batch,
     check_link_radii,
     check_samples,
-    link1_directions_s,
-    link2_directions_s,
     swept_points_j,
-    to_j,
 )
+from .mechanism import mechanism_axes, mount_rotation
 from .sdf import ClearanceField, clearance_field
-from .so3 import Array
+from .so3 import Array, hat
 from .validation import check_alpha, check_finite
 
 __all__ = ["Clearance", "ClearanceField", "clearance_field", "design_clearance", "swept_clearance"]
@@ -78,11 +76,28 @@ def _link_point_j(
     beta1: float,
     beta2: float,
 ) -> Array:
-    if link == 0:
-        p = radii[0] * link1_directions_s(alpha, t1, s)
-    else:
-        p = radii[1] * link2_directions_s(alpha, t1, t2, s)
-    return to_j(p, beta1, beta2)
+    """Points ``(n, 3)`` (``(3,)`` for scalar parameters) in J of link 1 (``exp(w1^ t1) slerp(w1, w2, s)``) or link 2
+    (``exp(w1^ t1) exp(w2^ t2) slerp(w2, w3, s)``) at radius r, for flat parameter arrays.
+
+    The refinement's hot path: the axes are taken to J once (``R_JS exp(w^ t) =
+    exp((R_JS w)^ t) R_JS``) and the rotations are written with a fixed axis, which is several
+    times cheaper than the general broadcasting functions of ``geometry`` for ~100 points.
+    """
+    w = mechanism_axes(alpha) @ mount_rotation(beta1, beta2).T  # rows: the axes in J
+    single = all(np.ndim(x) == 0 for x in (t1, t2, s))
+    t1, t2, s = (np.atleast_1d(np.asarray(x, dtype=float)) for x in (t1, t2, s))
+    a, b = (w[0], w[1]) if link == 0 else (w[1], w[2])
+    v = (np.outer(np.sin((1.0 - s) * alpha), a) + np.outer(np.sin(s * alpha), b)) / np.sin(alpha)
+    if link == 1:
+        v = _rotate_fixed_axis(v, w[1], np.broadcast_to(t2, s.shape))
+    v = _rotate_fixed_axis(v, w[0], np.broadcast_to(t1, s.shape))
+    return radii[link] * (v[0] if single else v)
+
+
+def _rotate_fixed_axis(v: Array, axis: Array, t: Array) -> Array:
+    """``exp(axis^ t_i) v_i`` for rows ``v (n, 3)``, one unit axis, angles ``t (n,)``."""
+    c, s = np.cos(t)[:, None], np.sin(t)[:, None]
+    return v * c + (v @ hat(axis).T) * s + np.outer(v @ axis, axis) * (1.0 - c)
 
 
 def _refine(

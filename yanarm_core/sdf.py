@@ -38,6 +38,7 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from .so3 import Array
+from .triangles import closest_points_on_triangles
 from .validation import check_finite
 
 if TYPE_CHECKING:  # body imports mesh_io only; the annotation needs no import at run time
@@ -58,6 +59,9 @@ SURFACE_SAMPLES = 200_000
 BAND_CANDIDATES = 8
 #: Bump when the grid's content or layout changes: old cache files are then rebuilt.
 SDF_FORMAT_VERSION = 1
+#: Exact queries of at most this many points search only the faces near the grid's bound
+#: (:meth:`ClearanceField.exact_query`); more points go to trimesh in one batch.
+EXACT_FEW_POINTS = 16
 #: Environment variable overriding the cache directory.
 CACHE_ENV = "YANARM_CACHE_DIR"
 
@@ -273,20 +277,45 @@ class ClearanceField:
         # trimesh builds its face r-tree and embree scene lazily on first use; build them now
         # so the first query is not slow and threads never race to build them.
         _ = mesh.triangles_tree, mesh.ray
+        self._triangles = np.asarray(mesh.triangles, dtype=float)
 
     def exact_query(self, points: ArrayLike) -> tuple[Array, Array]:
         """Exact signed distance (positive outside) and closest surface points, ``(*b,), (*b, 3)``.
 
-        trimesh's closest point (an r-tree of the faces, then point-triangle distances) and
-        the inside test (embree rays).
+        A few points inside the grid cube (the JL point of a design): the grid bounds the
+        distance, so only the faces in the box ``p +- (|d_grid| + 2 spacing)`` of the r-tree can
+        hold the closest point (the grid's error is far below a spacing); their closest points
+        come from :func:`~yanarm_core.triangles.closest_points_on_triangles`. Otherwise (or if
+        that box holds no face) trimesh's closest point. The sign: embree's inside test.
         """
         p = np.asarray(points, dtype=float)
         flat = p.reshape(-1, 3)
         if len(flat) == 0:
             return np.zeros(p.shape[:-1]), np.zeros(p.shape)
-        cp, d, _ = trimesh.proximity.closest_point(self.mesh, flat)
+        cp = d = None
+        if len(flat) <= EXACT_FEW_POINTS and np.all(self.grid.inside_box(flat)):
+            cp, d = self._closest_in_grid_boxes(flat)
+        if cp is None:
+            cp, d, _ = trimesh.proximity.closest_point(self.mesh, flat)
         inside = self.mesh.contains(flat)
         return np.where(inside, -d, d).reshape(p.shape[:-1]), cp.reshape(p.shape)
+
+    def _closest_in_grid_boxes(self, flat: Array) -> tuple[Array | None, Array | None]:
+        bound = np.abs(self.grid.interpolate(flat)) + 2.0 * self.grid.spacing
+        tree, tri = self.mesh.triangles_tree, self._triangles
+        out_p, out_d = np.empty_like(flat), np.empty(len(flat))
+        for i, (q, r) in enumerate(zip(flat, bound, strict=True)):
+            faces = np.fromiter(tree.intersection(np.concatenate([q - r, q + r])), dtype=np.int64)
+            if faces.size == 0:
+                return None, None
+            t = tri[faces]
+            cp = closest_points_on_triangles(q, t[:, 0], t[:, 1], t[:, 2])
+            dist = np.linalg.norm(cp - q, axis=1)
+            j = int(np.argmin(dist))
+            if dist[j] > r:
+                return None, None  # the grid bound failed: let trimesh answer
+            out_p[i], out_d[i] = cp[j], dist[j]
+        return out_p, out_d
 
     def exact_signed_distance(self, points: ArrayLike) -> Array:
         """Exact signed distance (m), positive outside; see :meth:`exact_query`."""
