@@ -37,7 +37,13 @@ def main() -> None:
                 label += f" (min {np.degrees(s.ar_op[best]):.0f} at {np.degrees(alphas[best]):.1f})"
                 ax.plot(np.degrees(alphas[best]), np.degrees(s.ar_op[best]), "o", color=colour)
             ax.plot(np.degrees(alphas), y, style, color=colour, label=label)
-    ax.plot(PAPER_ALPHA_DEG, PAPER_AR_OP_DEG, "k*", markersize=10, label="paper: 433 at 72 (its own poses)")
+    ax.plot(
+        PAPER_ALPHA_DEG,
+        PAPER_AR_OP_DEG,
+        "k*",
+        markersize=10,
+        label="paper: 433 at 72 (its own poses)",
+    )
     ax.set_xlabel("link angle alpha (deg)")
     ax.set_ylabel("AR_op (deg)")
     ax.set_title("AR_op(alpha): best branch combination per alpha; gaps = a pose unreachable")

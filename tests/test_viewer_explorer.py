@@ -351,7 +351,9 @@ def test_a_region_design_shows_capped_ghosts_or_the_cores_refusal(explorer):
         ex.shared.update({"mode": "paper"})
     ex.controls.mode.value = "paper"  # as if chosen in the page
     settle(ex)
-    assert "Not applied" in ex.controls.status.content and "consistent" in ex.controls.status.content
+    assert (
+        "Not applied" in ex.controls.status.content and "consistent" in ex.controls.status.content
+    )
     assert ex.controls.mode.value == "consistent" and ex.shared.get().mode == "consistent"
     assert ex.controls.readout.content == before
     ex.shared.update({"preset": "aaos", "mode": "paper"})
