@@ -23,6 +23,7 @@ class Settings:
         design_file: Design JSON to start from; None is the built-in default design.
         viser_port: Internal loopback port of viser; 0 lets the OS pick (the default).
         cache_dir: Where the body's signed-distance grid is cached; None uses the core's default.
+        body_file: Body mesh (OBJ, STL, PLY, GLB) overriding the design's ``body``; None keeps it.
     """
 
     host: str = DEFAULT_HOST
@@ -30,6 +31,7 @@ class Settings:
     design_file: Path | None = None
     viser_port: int = 0
     cache_dir: Path | None = None
+    body_file: Path | None = None
 
     def __post_init__(self) -> None:
         for name in ("port", "viser_port"):
@@ -40,3 +42,5 @@ class Settings:
             raise ValueError("host: must be a non-empty host name or address")
         if self.design_file is not None and not Path(self.design_file).is_file():
             raise ValueError(f"design_file: no such file: {self.design_file}")
+        if self.body_file is not None and not Path(self.body_file).is_file():
+            raise ValueError(f"body: no such file: {self.body_file}")

@@ -82,10 +82,14 @@ def start_internal_viser(port: int) -> viser.ViserServer:
 
 
 def design_from_settings(settings: Settings) -> DesignSpec:
-    """The design to start from: the ``--design`` file, or the built-in default design."""
-    if settings.design_file is None:
-        return default_design()
-    return load_design_file(settings.design_file)
+    """The design to start from: the ``--design`` file, or the built-in default design, with
+    the ``--body`` mesh if one is given."""
+    spec = (
+        default_design() if settings.design_file is None else load_design_file(settings.design_file)
+    )
+    if settings.body_file is not None:
+        spec = spec.replace(body=str(settings.body_file))
+    return spec
 
 
 def start_live_objects(

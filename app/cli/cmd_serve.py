@@ -27,8 +27,16 @@ def register(subparsers: Any) -> None:
         "--port", type=int, default=DEFAULT_PORT, help="port, 0 = any free (default %(default)s)"
     )
     p.add_argument("--design", metavar="FILE", help="design JSON file to start from")
+    add_body_option(p)
     p.add_argument("--cache-dir", metavar="DIR", help="where the body's distance grid is cached")
     p.set_defaults(func=run)
+
+
+def add_body_option(parser: argparse.ArgumentParser) -> None:
+    """``--body FILE``: the body mesh JL is measured to (overrides the design's ``body``)."""
+    parser.add_argument(
+        "--body", metavar="FILE", help="body mesh (OBJ, STL, PLY, GLB) in J, metres (default body)"
+    )
 
 
 def settings_from_args(args: argparse.Namespace) -> Settings:
@@ -38,6 +46,7 @@ def settings_from_args(args: argparse.Namespace) -> Settings:
         port=getattr(args, "port", DEFAULT_PORT),
         design_file=Path(args.design) if args.design else None,
         cache_dir=Path(args.cache_dir) if args.cache_dir else None,
+        body_file=Path(args.body) if getattr(args, "body", None) else None,
     )
 
 

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from .cmd_serve import settings_from_args
+from .cmd_serve import add_body_option, settings_from_args
 
 #: Default image size (pixels): wide enough for the scene next to the control panel.
 DEFAULT_WIDTH, DEFAULT_HEIGHT = 1280, 800
@@ -25,6 +25,7 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--height", type=int, default=DEFAULT_HEIGHT, help="pixels (default %(default)s)"
     )
+    add_body_option(p)
     p.add_argument("--cache-dir", metavar="DIR", help="where the body's distance grid is cached")
     p.set_defaults(func=run)
 
