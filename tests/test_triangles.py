@@ -34,14 +34,21 @@ def field(tmp_path_factory):
 
 
 def test_few_point_exact_query_equals_brute_force(field):
-    """Against every face (brute force) and trimesh, whose r-tree search is itself approximate
-    by up to about 1e-7 m (it is never smaller than the true distance)."""
+    """Points in the grid cube: equal to every face (brute force). trimesh's r-tree search,
+    used outside the cube and for many points, is itself approximate by up to about 1e-7 m
+    (never shorter than the true distance)."""
     mesh = field.mesh
     tri = mesh.triangles
-    pts = np.concatenate(
-        [mesh.sample(60) + rng.normal(0, 0.02, (60, 3)), rng.uniform(-0.24, 0.24, (60, 3))]
-    )
-    for chunk in np.array_split(pts, len(pts) // EXACT_FEW_POINTS + 1):
+    near = mesh.sample(600) + rng.normal(0, 0.02, (600, 3))
+    near = near[field.grid.inside_box(near)][:60]  # near the surface, in the grid cube
+    pts = np.concatenate([near, rng.uniform(-0.3, 0.3, (60, 3))])
+    in_cube = field.grid.inside_box(pts)
+    assert in_cube.sum() > 60 and (~in_cube).sum() > 5
+    for chunk, cube in zip(
+        np.array_split(pts, len(pts) // EXACT_FEW_POINTS + 1),
+        np.array_split(in_cube, len(pts) // EXACT_FEW_POINTS + 1),
+        strict=True,
+    ):
         d, cp = field.exact_query(chunk)
         brute = np.array(
             [
@@ -51,10 +58,11 @@ def test_few_point_exact_query_equals_brute_force(field):
                 for q in chunk
             ]
         )
-        np.testing.assert_allclose(np.abs(d), brute, atol=1e-12)
-        np.testing.assert_allclose(np.linalg.norm(cp - chunk, axis=1), brute, atol=1e-12)
+        np.testing.assert_allclose(np.abs(d[cube]), brute[cube], atol=1e-12)
+        np.testing.assert_allclose(np.abs(d), brute, atol=1e-6)
+        np.testing.assert_allclose(np.linalg.norm(cp - chunk, axis=1), np.abs(d), atol=1e-12)
         _, ref_d, _ = trimesh.proximity.closest_point(mesh, chunk)
-        assert np.all(np.abs(d) <= ref_d + 1e-12) and np.allclose(np.abs(d), ref_d, atol=1e-6)
+        assert np.all(np.abs(d) <= ref_d + 1e-12)
         assert np.all((d < 0) == mesh.contains(chunk))
 
 

@@ -282,40 +282,51 @@ class ClearanceField:
     def exact_query(self, points: ArrayLike) -> tuple[Array, Array]:
         """Exact signed distance (positive outside) and closest surface points, ``(*b,), (*b, 3)``.
 
-        A few points inside the grid cube (the JL point of a design): the grid bounds the
-        distance, so only the faces in the box ``p +- (|d_grid| + 2 spacing)`` of the r-tree can
-        hold the closest point (the grid's error is far below a spacing); their closest points
-        come from :func:`~yanarm_core.triangles.closest_points_on_triangles`. Otherwise (or if
-        that box holds no face) trimesh's closest point. The sign: embree's inside test.
+        A few points inside the grid cube (the JL point of a design): the faces of the r-tree
+        box ``p +- (|d_grid| + 2 spacing)``, measured with
+        :func:`~yanarm_core.triangles.closest_points_on_triangles`; where the grid is off and
+        the best face lies beyond that box, a second box of that distance is exact. Otherwise
+        (many points, outside the cube, an empty box) trimesh's closest point, which can be
+        about 1e-7 m long. The sign: embree's inside test.
         """
         p = np.asarray(points, dtype=float)
         flat = p.reshape(-1, 3)
         if len(flat) == 0:
             return np.zeros(p.shape[:-1]), np.zeros(p.shape)
-        cp = d = None
-        if len(flat) <= EXACT_FEW_POINTS and np.all(self.grid.inside_box(flat)):
-            cp, d = self._closest_in_grid_boxes(flat)
-        if cp is None:
-            cp, d, _ = trimesh.proximity.closest_point(self.mesh, flat)
+        cp, d = np.empty_like(flat), np.empty(len(flat))
+        rest = np.ones(len(flat), bool)
+        if len(flat) <= EXACT_FEW_POINTS:
+            for i in np.flatnonzero(self.grid.inside_box(flat)):
+                found = self._closest_in_grid_box(flat[i])
+                if found is not None:
+                    cp[i], d[i] = found
+                    rest[i] = False
+        if rest.any():
+            cp[rest], d[rest], _ = trimesh.proximity.closest_point(self.mesh, flat[rest])
         inside = self.mesh.contains(flat)
         return np.where(inside, -d, d).reshape(p.shape[:-1]), cp.reshape(p.shape)
 
-    def _closest_in_grid_boxes(self, flat: Array) -> tuple[Array | None, Array | None]:
-        bound = np.abs(self.grid.interpolate(flat)) + 2.0 * self.grid.spacing
-        tree, tri = self.mesh.triangles_tree, self._triangles
-        out_p, out_d = np.empty_like(flat), np.empty(len(flat))
-        for i, (q, r) in enumerate(zip(flat, bound, strict=True)):
-            faces = np.fromiter(tree.intersection(np.concatenate([q - r, q + r])), dtype=np.int64)
-            if faces.size == 0:
-                return None, None
-            t = tri[faces]
-            cp = closest_points_on_triangles(q, t[:, 0], t[:, 1], t[:, 2])
-            dist = np.linalg.norm(cp - q, axis=1)
-            j = int(np.argmin(dist))
-            if dist[j] > r:
-                return None, None  # the grid bound failed: let trimesh answer
-            out_p[i], out_d[i] = cp[j], dist[j]
-        return out_p, out_d
+    def _closest_in_grid_box(self, q: Array) -> tuple[Array, float] | None:
+        """Exact closest point by r-tree boxes: a face holding a point within ``r`` of ``q``
+        meets the box ``q +- r``. The grid gives the first ``r``; if the best face found is
+        farther than that, one more search with ``r`` = that distance is exact."""
+        r = float(abs(self.grid.interpolate(q[None])[0])) + 2.0 * self.grid.spacing
+        found = self._closest_in_box(q, r)
+        if found is not None and found[1] > r:
+            found = self._closest_in_box(q, found[1] * (1.0 + 1e-12))
+        return found
+
+    def _closest_in_box(self, q: Array, r: float) -> tuple[Array, float] | None:
+        faces = np.fromiter(
+            self.mesh.triangles_tree.intersection(np.concatenate([q - r, q + r])), dtype=np.int64
+        )
+        if faces.size == 0:
+            return None
+        t = self._triangles[faces]
+        cp = closest_points_on_triangles(q, t[:, 0], t[:, 1], t[:, 2])
+        dist = np.linalg.norm(cp - q, axis=1)
+        j = int(np.argmin(dist))
+        return cp[j], float(dist[j])
 
     def exact_signed_distance(self, points: ArrayLike) -> Array:
         """Exact signed distance (m), positive outside; see :meth:`exact_query`."""
