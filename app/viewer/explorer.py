@@ -56,8 +56,8 @@ COVERAGE_DEBOUNCE_S = 0.12
 #: "optimise alpha" refines the curve's best alpha on this finer grid (deg): +-1 sample.
 REFINE_ALPHA_STEP_DEG = 0.01
 #: First camera: in front of and to the right of the person, looking at the right shoulder.
-CAMERA_POSITION_M = (-0.62, -0.78, 0.28)
-CAMERA_LOOK_AT_M = (0.06, 0.0, -0.08)
+CAMERA_POSITION_M = (-0.42, -0.66, 0.16)
+CAMERA_LOOK_AT_M = (0.14, 0.0, -0.12)
 #: Slider values closer than this (deg) to the design count as equal (radian round trips).
 VALUE_TOL_DEG = 1e-9
 #: Decimals of the degrees written into sliders (far below the 0.1 deg step, above noise).
