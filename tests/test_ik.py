@@ -47,18 +47,21 @@ def test_round_trip_property(alpha, t, beta):
     R = forward_kinematics(alpha, t, beta1=beta[0], beta2=beta[1]).rotation_j
     ik = solve_ik(alpha, R, beta1=beta[0], beta2=beta[1])
     assert ik.reachable
-    # Away from the singular t2 = +-90 the residual is at rounding level; at the double root
-    # (gamma = 0) t2 is fixed only to sqrt(eps) / sin(alpha)^2 (see solve_ik, "Accuracy").
+    # Away from the singular t2 = +-90 the residual is at rounding level. Towards the double
+    # root (gamma = 0) rounding in gamma^2 grows as eps / (sin(alpha)^4 margin), up to
+    # sqrt(eps) / sin(alpha)^2 on it (see solve_ik, "Accuracy").
     margin = abs(abs(t[1]) - np.pi / 2)
-    atol = 1e-9 if margin > 1e-3 else 2e-8 / np.sin(alpha) ** 2
+    s = np.sin(alpha)
+    atol = 1e-9 + min(2e-8 / s**2, 1e-15 / (s**4 * max(margin, 1e-300)))
     for b in range(2):
         back = forward_kinematics(alpha, ik.theta[b], beta1=beta[0], beta2=beta[1]).rotation_j
         np.testing.assert_allclose(back, R, atol=atol)
     # The original angles are one of the two branches (up to 2 pi), unless t2 sits on a
-    # singularity where t1 and t3 are coupled.
+    # singularity, where t1 and t3 are coupled. Near it the angles are ill-conditioned: the
+    # Jacobian's smallest singular value is about sin(alpha)^2 |cos t2|.
     if margin > 1e-3:
         d = np.angle(np.exp(1j * (ik.theta - np.array(t))))
-        assert np.min(np.abs(d).max(axis=-1)) < 1e-6
+        assert np.min(np.abs(d).max(axis=-1)) < 1e-6 + atol / (s**2 * margin)
 
 
 def test_matches_independent_reference_including_branch_order():

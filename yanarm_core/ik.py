@@ -85,9 +85,10 @@ def solve_ik(
     angles are the closest approach (``gamma = 0``), finite.
 
     Accuracy: the FK residual of the result is below 1e-9 (rounding level) away from the
-    singularities. At the double root ``gamma = 0`` (t2 = +-pi/2) t2 is determined only to
-    about ``sqrt(eps) / sin(alpha)^2`` (the reach condition is quadratic there), which bounds
-    the residual by about 2e-8 for alpha = 72 deg (tests check it).
+    singularities. Towards the double root ``gamma = 0`` (t2 = +-pi/2) rounding in ``gamma^2``
+    grows like ``eps / (sin(alpha)^4 margin)``, and on it t2 is fixed only to about
+    ``sqrt(eps) / sin(alpha)^2`` (the reach condition is quadratic there): about 2e-8 for
+    alpha = 72 deg, more for alpha within a few degrees of 0 or 180 (tests check both bounds).
 
     Args:
         alpha: link angle (rad) in (0, pi).
