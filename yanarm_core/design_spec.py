@@ -66,6 +66,15 @@ class DesignSpec:
     range_measure: str = "linear"
     body: str | None = None
 
+    def indicator_options(self) -> dict[str, str]:
+        """``mode``, ``spread``, ``range_measure`` as keyword arguments (AR_op, reports)."""
+        return {"mode": self.mode, "spread": self.spread, "range_measure": self.range_measure}
+
+    def design_options(self) -> dict[str, Any]:
+        """The mount and the AR_op options as keyword arguments (``evaluate_design``,
+        ``sweep_alpha``)."""
+        return {"beta1": self.beta1, "beta2": self.beta2, **self.indicator_options()}
+
     def replace(self, **changes: Any) -> DesignSpec:
         """A copy with some fields changed, validated (``preset``/``axial`` rebuild the poses)."""
         fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}

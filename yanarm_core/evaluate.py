@@ -73,12 +73,4 @@ def evaluate_design(
 
 def evaluate_spec(spec: DesignSpec) -> DesignEvaluation:
     """:func:`evaluate_design` of a :class:`~yanarm_core.design_spec.DesignSpec`."""
-    return evaluate_design(
-        spec.alpha,
-        spec.poses,
-        beta1=spec.beta1,
-        beta2=spec.beta2,
-        mode=spec.mode,
-        spread=spec.spread,
-        range_measure=spec.range_measure,
-    )
+    return evaluate_design(spec.alpha, spec.poses, **spec.design_options())

@@ -13,7 +13,7 @@ import numpy as np
 from fastapi import APIRouter, Depends
 
 from yanarm_core.coverage import coverage
-from yanarm_core.design_spec import DesignSpec, design_spec_from_json
+from yanarm_core.design_spec import design_spec_from_json
 from yanarm_core.evaluate import evaluate_spec
 from yanarm_core.poses import named_pose_set, pose_records_to_set
 from yanarm_core.report import coverage_to_json, sweep_to_json
@@ -25,10 +25,6 @@ from .responses import ReportResponse
 from .schemas import CoverageRequest, EvaluateRequest, SweepRequest
 
 router = APIRouter(tags=["design"])
-
-
-def _options(spec: DesignSpec) -> dict[str, str]:
-    return {"mode": spec.mode, "spread": spec.spread, "range_measure": spec.range_measure}
 
 
 @router.post("/evaluate", summary="AR_op, ranges, intervals, branches and JL of one design")
@@ -50,8 +46,8 @@ def sweep(req: SweepRequest) -> ReportResponse:
         math.radians(req.alpha_stop_deg),
         math.radians(req.alpha_step_deg),
     )
-    result = sweep_alpha(spec.poses, grid, beta1=spec.beta1, beta2=spec.beta2, **_options(spec))
-    return ReportResponse(sweep_to_json(result, **_options(spec)))
+    result = sweep_alpha(spec.poses, grid, **spec.design_options())
+    return ReportResponse(sweep_to_json(result, **spec.indicator_options()))
 
 
 @router.post("/coverage", summary="Share of target poses reached within the joint intervals")

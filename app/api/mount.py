@@ -35,8 +35,6 @@ def mount(req: MountRequest, live: Annotated[LiveObjects, Depends(live_objects)]
         spec.poses,
         **grids,
         field=live.field,
-        mode=spec.mode,
-        spread=spec.spread,
-        range_measure=spec.range_measure,
+        **spec.indicator_options(),
     )
     return ReportResponse(mount_to_json(result, live.body))

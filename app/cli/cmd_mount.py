@@ -116,9 +116,7 @@ def run(args: argparse.Namespace) -> int:
         beta1_grid=g1,
         beta2_grid=g2,
         field=field,
-        mode=spec.mode,
-        spread=spec.spread,
-        range_measure=spec.range_measure,
+        **spec.indicator_options(),
         progress=ProgressBar("mount"),
     )
     return emit(args, mount_to_json(result, body), table)

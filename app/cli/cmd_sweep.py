@@ -67,17 +67,6 @@ def run(args: argparse.Namespace) -> int:
     spec = design_from_args(args)
     alphas = alpha_grid(*parse_range_deg(args.alpha_range, "--alpha"))
     bar = ProgressBar("sweep", enabled=None if alphas.size > 20_000 else False)
-    sweep = sweep_alpha(
-        spec.poses,
-        alphas,
-        beta1=spec.beta1,
-        beta2=spec.beta2,
-        mode=spec.mode,
-        spread=spec.spread,
-        range_measure=spec.range_measure,
-        progress=bar,
-    )
-    payload = sweep_to_json(
-        sweep, mode=spec.mode, spread=spec.spread, range_measure=spec.range_measure
-    )
+    sweep = sweep_alpha(spec.poses, alphas, **spec.design_options(), progress=bar)
+    payload = sweep_to_json(sweep, **spec.indicator_options())
     return emit(args, payload, table)

@@ -27,7 +27,7 @@ from yanarm_core.body import BodyModel
 from yanarm_core.clearance import design_clearance
 from yanarm_core.coverage import coverage
 from yanarm_core.design_spec import DesignSpec
-from yanarm_core.evaluate import DesignEvaluation, evaluate_design
+from yanarm_core.evaluate import DesignEvaluation, evaluate_spec
 from yanarm_core.geometry import MechanismGeometry, mechanism_geometry, tube_mesh
 from yanarm_core.mechanism import forward_kinematics
 from yanarm_core.poses import PoseSet, gates_region
@@ -58,16 +58,6 @@ COVERAGE_REGION_STEP_DEG = 10.0
 def rotation_to_wxyz(R: FloatArray) -> FloatArray:
     """``(*b, 3, 3)`` rotation matrices to ``(*b, 4)`` quaternions (w, x, y, z) for viser."""
     return np.asarray(vtf.SO3.from_matrix(np.asarray(R, dtype=float)).wxyz, dtype=float)
-
-
-def indicator_options(spec: DesignSpec) -> dict[str, str]:
-    """The AR_op options of a design as keyword arguments of the core."""
-    return {"mode": spec.mode, "spread": spec.spread, "range_measure": spec.range_measure}
-
-
-def design_options(spec: DesignSpec) -> dict[str, Any]:
-    """Mount and AR_op options of a design as keyword arguments (``evaluate_design`` etc.)."""
-    return {"beta1": spec.beta1, "beta2": spec.beta2, **indicator_options(spec)}
 
 
 def poses_key(poses: PoseSet) -> str:
@@ -161,7 +151,7 @@ class DesignComputer:
         return self._cached(
             "sweep",
             key,
-            lambda: sweep_alpha(spec.poses, self.curve_alphas, **design_options(spec)),
+            lambda: sweep_alpha(spec.poses, self.curve_alphas, **spec.design_options()),
         )
 
     def compute(self, spec: DesignSpec, theta: FloatArray) -> DesignView:
@@ -189,7 +179,7 @@ class DesignComputer:
         evaluation = self._cached(
             "evaluation",
             design_key,
-            lambda: evaluate_design(spec.alpha, spec.poses, **design_options(spec)),
+            lambda: evaluate_spec(spec),
         )
         evaluation_json = self._cached(
             "evaluation_json",
@@ -207,7 +197,7 @@ class DesignComputer:
         sweep_json = self._cached(
             "sweep_json",
             id(sweep),
-            lambda: sweep_to_json(sweep, **indicator_options(spec)),
+            lambda: sweep_to_json(sweep, **spec.indicator_options()),
         )
         curve = curve_from_sweep_json(sweep_json)
         lap("sweep")

@@ -41,7 +41,7 @@ from yanarm_core.report.mount import mount_to_json
 from yanarm_core.sweep import alpha_grid, sweep_alpha
 
 from . import curve as curve_mod
-from .compute import DesignComputer, DesignView, design_options, indicator_options
+from .compute import DesignComputer, DesignView
 from .controls import FILE_POSE_SET, Controls, build_controls
 from .export import ZIP_FILE, export_files, zip_bytes
 from .mount_map import blank_map, jl_map_image
@@ -384,7 +384,7 @@ class Explorer:
         fine = sweep_alpha(
             spec.poses,
             alpha_grid(lo, hi, math.radians(REFINE_ALPHA_STEP_DEG)),
-            **design_options(spec),
+            **spec.design_options(),
         )
         best = centre if fine.best_index is None else float(fine.alphas[fine.best_index])
         alpha_deg = round(math.degrees(best), 6)
@@ -419,7 +419,7 @@ class Explorer:
                 beta1_grid=grid,
                 beta2_grid=grid,
                 field=self._computer.field,
-                **indicator_options(spec),
+                **spec.indicator_options(),
                 progress=lambda done, total: setattr(c.mount_progress, "value", 100 * done / total),
             )
             mount_json = mount_to_json(result, self.body)
