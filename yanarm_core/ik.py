@@ -43,12 +43,14 @@ class IKResult:
 
 
 def singularity_margin(theta2: ArrayLike) -> Array:
-    """Angular distance (rad) from ``t2`` in (-pi, pi] to the nearest of +-pi/2 (CONVENTIONS).
+    """Angular distance (rad) from ``t2`` to the nearest of ``SINGULAR_T2`` (CONVENTIONS)."""
+    return _margin_wrapped(wrap_angle(theta2))
 
-    For ``|t2| <= pi`` the nearest singular value has the sign of t2, so the distance is
-    ``| |t2| - pi/2 |``.
-    """
-    return np.abs(np.abs(wrap_angle(theta2)) - np.pi / 2.0)
+
+def _margin_wrapped(t2: Array) -> Array:
+    """:func:`singularity_margin` of ``t2`` already in [-pi, pi]: there the nearest singular
+    value has the sign of t2, so the distance is ``| |t2| - pi/2 |``."""
+    return np.abs(np.abs(t2) - SINGULAR_T2[1])
 
 
 def _closed_interval(t: Array) -> Array:
@@ -128,7 +130,7 @@ def solve_ik(
     return IKResult(
         theta=np.array(theta),
         reachable=np.array(reachable),
-        singularity_margin=np.abs(np.abs(theta[..., 1]) - np.pi / 2.0),
+        singularity_margin=_margin_wrapped(theta[..., 1]),
     )
 
 
