@@ -32,10 +32,10 @@ from urllib.parse import urlsplit
 import httpx
 
 from app.api.responses import ReportResponse
-from app.cli.cmd_evaluate import evaluation_payload
 from yanarm_core.body import body_from_path
 from yanarm_core.clearance import clearance_field
 from yanarm_core.design_spec import design_spec_from_json
+from yanarm_core.report.design_report import design_report
 
 #: The default design (alpha 72, beta 0, preset aaos) with JL to the default body, as the CLI.
 EVALUATE_BODY = b"{}"
@@ -57,7 +57,7 @@ def in_process_baseline(n: int, cache_dir: str, clearance: bool) -> list[float]:
     for _ in range(n):
         t0 = time.perf_counter()
         spec = design_spec_from_json(json.loads(EVALUATE_BODY))
-        response.render(evaluation_payload(spec, body=body, field=field))
+        response.render(design_report(spec, body=body, field=field))
         times.append(time.perf_counter() - t0)
     return times
 

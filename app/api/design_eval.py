@@ -17,9 +17,9 @@ from yanarm_core.design_spec import design_spec_from_json
 from yanarm_core.evaluate import evaluate_spec
 from yanarm_core.poses import named_pose_set, pose_records_to_set
 from yanarm_core.report import coverage_to_json, sweep_to_json
+from yanarm_core.report.design_report import design_report
 from yanarm_core.sweep import alpha_grid, sweep_alpha
 
-from ..cli.cmd_evaluate import evaluation_payload
 from .deps import LiveObjects, live_objects
 from .responses import ReportResponse
 from .schemas import CoverageRequest, EvaluateRequest, SweepRequest
@@ -31,11 +31,11 @@ router = APIRouter(tags=["design"])
 def evaluate(
     req: EvaluateRequest, live: Annotated[LiveObjects, Depends(live_objects)]
 ) -> ReportResponse:
-    # The CLI's own payload function: `yanarm evaluate --json` and this endpoint cannot differ.
+    # The report of `yanarm evaluate --json` too: the endpoint and the CLI cannot differ.
     spec = design_spec_from_json(req.design_json())
     if not req.clearance:
-        return ReportResponse(evaluation_payload(spec))
-    return ReportResponse(evaluation_payload(spec, body=live.body, field=live.field))
+        return ReportResponse(design_report(spec))
+    return ReportResponse(design_report(spec, body=live.body, field=live.field))
 
 
 @router.post("/sweep", summary="AR_op over a grid of link angles alpha (paper Fig. 4)")

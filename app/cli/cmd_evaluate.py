@@ -29,13 +29,6 @@ def register(subparsers: Any) -> None:
     p.set_defaults(func=run)
 
 
-def evaluation_payload(spec: Any, *, body: Any = None, field: Any = None) -> dict[str, Any]:
-    """The ``evaluate --json`` object of a design (with JL when a body and field are given)."""
-    from yanarm_core.report.design_report import design_report  # trimesh: imported on use
-
-    return design_report(spec, body=body, field=field)
-
-
 def table(payload: dict[str, Any]) -> str:
     lines = [design_header(payload), ""]
     lines.append(
@@ -77,4 +70,6 @@ def run(args: argparse.Namespace) -> int:
 
         body = body_from_path(spec.body)
         field = clearance_field(body)
-    return emit(args, evaluation_payload(spec, body=body, field=field), table)
+    from yanarm_core.report.design_report import design_report  # trimesh: imported on use
+
+    return emit(args, design_report(spec, body=body, field=field), table)
