@@ -22,6 +22,8 @@ from tests import reference as ref
 from tests.test_cli import yanarm
 from yanarm_core import sweep_alpha
 from yanarm_core.budgets import LINK_MAP_BUDGET, LINK_MAP_PAIRS
+from yanarm_core.design.spec import default_design
+from yanarm_core.report.link_map import link_map_of_ranges, link_map_report
 from yanarm_core.targets.poses import preset_pose_set
 
 #: Degrees the JSON keeps of a float (full doubles); AR_op agrees with the reference to this.
@@ -32,6 +34,14 @@ GRID = "40:120:8"  # 11 x 11 pairs on aaos: feasible and infeasible cells, the b
 @pytest.fixture(scope="module")
 def cli_map() -> dict:
     return json.loads(yanarm("sweep", "--alpha1", GRID, "--alpha2", GRID, "--json").stdout)
+
+
+@pytest.fixture(scope="module")
+def report_map() -> dict:
+    """The same map from the core's report in this process (the one the API serves), which
+    the mutation tests can trace (docs/TESTING.md)."""
+    g = tuple(math.radians(float(v)) for v in GRID.split(":"))
+    return json.loads(json.dumps(link_map_of_ranges(default_design(), g, g)))
 
 
 def _same_map(a: dict, b: dict) -> None:
@@ -65,7 +75,9 @@ def test_cli_map_diagonal_is_the_1d_sweep(cli_map):
     assert d["ar_op_deg"] == pytest.approx(line["best"]["ar_op_deg"], abs=AR_OP_TOL_DEG)
 
 
-def test_cli_map_cells_match_reference_ik_and_brute_force(cli_map):
+@pytest.mark.parametrize("source", ["cli_map", "report_map"])
+def test_map_cells_match_reference_ik_and_brute_force(source, request):
+    cli_map = request.getfixturevalue(source)
     poses = preset_pose_set("aaos")
     g = np.radians(_grid(GRID))
     ar = cli_map["ar_op_deg"]
@@ -176,3 +188,41 @@ def test_api_map_equals_the_cli_and_refuses_over_budget(api: httpx.Client, cli_m
     locs = {tuple(d["loc"]) for d in r.json()["detail"]}
     assert ("body", "poses") not in locs and ("body", "alpha1_step_deg") in locs
     assert "link-angle pairs" in r.json()["detail"][0]["msg"]
+
+
+def test_report_map_names_its_design_and_counts_its_pairs(report_map):
+    assert (report_map["mode"], report_map["spread"], report_map["range_measure"]) == (
+        "paper",
+        "std",
+        "linear",
+    )
+    assert (report_map["beta1_deg"], report_map["beta2_deg"]) == (0.0, 0.0)
+    assert report_map["poses"] == list(preset_pose_set("aaos").names)
+    cells = [v for row in report_map["ar_op_deg"] for v in row]
+    assert report_map["pairs"] == len(cells) == 121
+    assert report_map["feasible_pairs"] == sum(v is not None for v in cells)
+    assert 0 < report_map["feasible_pairs"] < 121
+
+
+def test_report_map_at_a_mount_without_a_shared_angle_has_no_diagonal_best():
+    spec = default_design().replace(beta1=math.radians(-20.0), mode="consistent")
+    got = link_map_report(spec, np.radians([50.0, 60.0]), np.radians([55.0, 65.0]))
+    assert got["diagonal_best"] is None
+    assert got["mode"] == "consistent"
+    assert got["beta1_deg"] == pytest.approx(-20.0)
+    assert got["alpha1_deg"] == [50.0, 60.0] and got["alpha2_deg"] == [55.0, 65.0]
+    best = got["best"]
+    ar = np.array(got["ar_op_deg"], dtype=float)
+    i, j = np.unravel_index(np.nanargmin(ar), ar.shape)
+    assert (best["alpha1_deg"], best["alpha2_deg"]) == (got["alpha1_deg"][i], got["alpha2_deg"][j])
+    assert best["ar_op_deg"] == pytest.approx(ar[i, j], abs=AR_OP_TOL_DEG)
+
+
+def test_report_map_over_budget_names_both_grids():
+    fine = tuple(math.radians(v) for v in (1.0, 179.0, 0.1))
+    with pytest.raises(ValueError, match="1,781 alpha1"):
+        link_map_of_ranges(default_design(), fine, fine)
+    with pytest.raises(ValueError, match="first_angle"):
+        link_map_of_ranges(
+            default_design(), (1.0, 0.5, 0.1), fine, names=("first_angle", "second_angle")
+        )
