@@ -172,6 +172,8 @@ def test_batched_bad_input(body_field, kwargs, message):
         ({"link_radii": (0.0, 0.1)}, "link_radii"),
         ({"tube_radius": -0.01}, "tube_radius"),
         ({"alpha": np.pi}, "alpha"),
+        ({"alpha2": np.pi}, "^alpha2: "),
+        ({"alpha2": float("nan")}, "^alpha2: "),
     ],
 )
 def test_bad_input(body_field, kwargs, message):

@@ -1,5 +1,7 @@
 """Inverse kinematics (paper eqs. 4-8): round trips, branch order, reach, singularities."""
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -222,3 +224,19 @@ def test_chunked_large_batches_equal_small_ones(monkeypatch):
     chunked = solve_ik(a, R)
     np.testing.assert_array_equal(chunked.theta, whole.theta)
     np.testing.assert_array_equal(chunked.reachable, whole.reachable)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"alpha2": math.radians(179.95)}, "alpha2: expected a link angle in"),
+        ({"alpha2": 0.0}, "alpha2: expected a link angle in"),
+        ({"alpha2": float("nan")}, "alpha2"),
+        ({"beta1": float("inf")}, "beta1"),
+        ({"beta2": float("nan")}, "beta2"),
+        ({"beta2": np.array([0.0, np.nan])}, "beta2"),
+    ],
+)
+def test_bad_link_angle_and_mount_are_refused_by_name(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        solve_ik(math.radians(72.0), np.eye(3), **kwargs)

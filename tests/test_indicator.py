@@ -173,3 +173,45 @@ def test_paper_mode_beyond_its_limit_is_refused_by_name():
 def test_bad_options_name_the_allowed_values(opt, value):
     with pytest.raises(ValueError, match=f"{opt}: expected one of"):
         best_combination(np.zeros((2, 2, 3)), **{opt: value})
+
+
+def test_paper_mode_takes_24_poses_and_refuses_25_by_name():
+    _, ik = random_design(25)
+    with pytest.raises(ValueError, match="poses: paper mode .* takes at most 24 poses, got 25"):
+        best_combination(ik.theta)
+    assert best_combination(ik.theta[:24]).feasible  # the limit itself is served (bound)
+    # the limit is of the automatic search: an explicit branch and bound takes more
+    assert best_combination(ik.theta, search="bound").feasible
+    # consistent mode has none
+    assert best_combination(ik.theta, mode="consistent").branches.shape == (25,)
+
+
+def test_enumeration_is_refused_above_its_reference_size_in_either_mode():
+    _, ik = random_design(17)
+    for mode in ("paper", "consistent"):
+        with pytest.raises(ValueError, match="poses: enumeration takes at most 16 poses, got 17"):
+            best_combination(ik.theta, mode=mode, search="enumerate")
+
+
+def test_batched_consistent_enumeration_equals_one_by_one():
+    # (2, 3) designs of 5 poses each, enumerated: the cell test runs along each combination
+    designs = [random_design(5)[1].theta for _ in range(6)]
+    theta = np.stack(designs).reshape(2, 3, 5, 2, 3)
+    got = best_combination(theta, mode="consistent", search="enumerate")
+    for k, th in enumerate(designs):
+        one = best_combination(th, mode="consistent", search="enumerate")
+        i, j = divmod(k, 3)
+        assert got.feasible[i, j] == one.feasible
+        assert got.branches[i, j].tolist() == one.branches.tolist()
+        assert got.ar_op[i, j] == one.ar_op
+
+
+def test_infeasible_designs_report_zeros_and_branch_minus_one():
+    _, ik = random_design(4)
+    for mode in ("paper", "consistent"):
+        got = best_combination(ik.theta, reachable=[True, False, True, True], mode=mode)
+        assert not got.feasible
+        assert got.ar_op == 0.0 and got.spread == 0.0
+        assert got.ranges.tolist() == [0.0, 0.0, 0.0]
+        assert got.intervals.tolist() == [[0.0, 0.0]] * 3
+        assert got.branches.tolist() == [-1, -1, -1, -1]

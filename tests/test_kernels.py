@@ -128,10 +128,12 @@ def test_link_minima_and_mount_minima_equal_lookup_and_argmin(field):
 
 def test_refinement_equals_the_numpy_refinement(field):
     compared = 0
-    for _ in range(40):
+    # the default samples and two where each parameter has its own step
+    samples = [(24, 24, 8), (16, 30, 6), (30, 12, 9)]
+    for i in range(40):
         a, iv, b1, b2 = random_design()
         w = kernels.axes_in_j(a, a, b1, b2)
-        steps = 1.0 / (np.array([24, 24, 8]) - 1)
+        steps = 1.0 / (np.array(samples[i % 3]) - 1)
         starts = [(0, rng.uniform(0, 1, 3) * [1, 0, 1]), (1, rng.uniform(0, 1, 3))]
         best, u, exact_needed = kernels.refine_links(
             a,

@@ -408,3 +408,25 @@ def test_design_report_of_an_infeasible_design_has_null_jl(default_field):
     assert report["jl_m"] is None and report["jl_points_m"] is None and report["jl_link"] is None
     assert report["body"] == body_to_json(body)
     assert "jl_m" not in design_report(spec, body=body)  # a body without its field: no JL
+
+
+def test_design_report_of_unequal_links_measures_link_2_as_an_arc_of_alpha2(default_field):
+    # alpha2 = 80 deg at the mount (-20, 30) deg: dense reference links of the two angles
+    # clear the body by 15.1 mm; the same intervals with equal links would by 21.9 mm.
+    import trimesh
+
+    from .jl_check import LINK_RADII_M, TUBE_RADIUS_M
+    from .reference import link_points
+
+    body, field = default_field
+    spec = default_design().replace(beta1=D(-20.0), beta2=D(30.0), alpha2=D(80.0))
+    report = design_report(spec, body=body, field=field)
+    assert "alpha_deg" not in report
+    assert (report["alpha1_deg"], report["alpha2_deg"]) == pytest.approx((72.0, 80.0))
+    iv = np.radians(report["best"]["intervals_deg"])
+    pts = link_points(D(72.0), iv, LINK_RADII_M, D(-20.0), D(30.0), (41, 41, 15), D(80.0))
+    assert not body.obstacle.contains(pts).any()
+    sampled = trimesh.proximity.closest_point(body.obstacle, pts)[1].min() - TUBE_RADIUS_M
+    assert report["jl_m"] <= sampled + 1e-9  # the refined minimum is no larger
+    assert report["jl_m"] == pytest.approx(sampled, abs=1e-3)
+    assert report["fragility"] is not None

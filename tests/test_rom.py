@@ -63,8 +63,19 @@ def test_report_shape_and_coverage():
     assert len(out["axial_deg"]) == 19
     assert len(out["reachable_fraction"]) == 19 and len(out["reachable_fraction"][0]) == 37
     cov = out["coverage"]
-    assert set(cov) >= {"targets", "weighted_share", "poses_reached", "poses_total"}
+    assert set(cov) == {
+        "targets",
+        "weighted_share",
+        "weighting",
+        "poses_reached",
+        "poses_total",
+        "region",
+        "directions",
+    }
     assert cov["poses_total"] == 4 and cov["targets"] == "preset:adl-namdari"
+    assert cov["region"] is None  # a preset, not a region
+    assert len(cov["directions"]) == 4  # four arm directions, each reached or not
+    assert cov["poses_reached"] == sum(d["reached"] for d in cov["directions"])
     json.dumps(out, allow_nan=False)
 
 
@@ -109,6 +120,14 @@ def test_target_directions_one_entry_per_arm_direction():
     ]
     both = target_directions(poses, np.array([True, True, False, True]))
     assert [d["reached"] for d in both] == [True, False, True]
+    # missed first, reached second: still one of two missed
+    assert target_directions(poses, np.array([False, True, True, True]))[0]["reached"] is False
+    # a raised arm (1 deg) keeps its plane; only the hanging arm loses it
+    g1 = np.radians([[30.0, 1.0, 0.0]])
+    low = PoseSet(("low",), rotation_from_globe(*g1.T), "test", globe=g1)
+    assert target_directions(low, np.array([True])) == [
+        {"plane_deg": 30.0, "elevation_deg": 1.0, "reached": True}
+    ]
 
 
 def test_report_passes_the_designs_link_angles_mount_and_axial_grid():
@@ -120,6 +139,10 @@ def test_report_passes_the_designs_link_angles_mount_and_axial_grid():
     targets = named_pose_set("adl-gates", step=math.radians(30))
     out = rom_report(spec, targets, step=math.radians(15), axial=axial)
     assert out["axial_deg"] == [-40.0, -20.0, 0.0, 20.0, 40.0]
+    fine = rom_report(
+        spec, targets, step=math.radians(15), axial=tuple(np.radians([-1.5, 1.5, 0.75]))
+    )
+    assert fine["axial_deg"] == [-1.5, -0.75, 0.0, 0.75, 1.5]  # rounded to 1e-9, not to integers
     assert out["planes_deg"][:3] == [-180.0, -165.0, -150.0]
     assert (out["alpha1_deg"], out["alpha2_deg"]) == pytest.approx((80.0, 65.0))
     assert (out["beta1_deg"], out["beta2_deg"]) == pytest.approx((15.0, -10.0))
