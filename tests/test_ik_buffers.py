@@ -43,3 +43,93 @@ def test_buffered_batches_on_the_reach_rim_and_on_axis_1():
     assert on_axis.reachable.all() and np.all(on_axis.theta[..., 0] == 0.0)
     fk = forward_kinematics(np.pi / 2, on_axis.theta[:3, 1]).rotation_j
     np.testing.assert_allclose(fk, np.broadcast_to(ry90, (3, 3, 3)), atol=1e-12)
+
+
+# The compiled path (warm_ik): atan2's arguments from a numba loop, atan2 by NumPy.
+
+
+def _random_rotations(n, rng):
+    q = rng.standard_normal((n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        axis=-2,
+    )
+
+
+def _edge_batch(a1, a2, n, rng):
+    """FK poses of random angles with t2 on both singular values (reach rims; gimbal lock
+    t2 = -90 deg for equal links) plus arbitrary rotations (many unreachable)."""
+    theta = rng.uniform(-np.pi, np.pi, (n, 3))
+    theta[:300, 1] = np.pi / 2
+    theta[300:600, 1] = -np.pi / 2
+    theta[600:700] = [0.0, -np.pi / 2, 0.0]
+    R = forward_kinematics(a1, theta, alpha2=a2).rotation_j
+    R[-2000:] = _random_rotations(2000, rng)
+    return R
+
+
+@pytest.fixture(scope="module")
+def compiled_ik():
+    from yanarm_core.kinematics import ik
+
+    ik.warm_ik()
+    return ik
+
+
+@pytest.mark.parametrize(
+    "a1_deg, a2_deg", [(72.0, None), (3.0, None), (178.0, None), (60.0, 100.0), (150.0, 20.0)]
+)
+def test_compiled_path_equals_the_closed_form_bit_for_bit(compiled_ik, a1_deg, a2_deg):
+    rng = np.random.default_rng(int(a1_deg * 10))
+    a1 = np.radians(a1_deg)
+    a2 = None if a2_deg is None else np.radians(a2_deg)
+    R = _edge_batch(a1, a2, 3 * compiled_ik.IK_KERNEL_CHUNK + 11, rng)
+    got = solve_ik(a1, R, alpha2=a2, validate=False)
+    want, reach = _ik_closed_form(np.asarray(a1), R, None if a2 is None else np.asarray(a2))
+    assert np.array_equal(got.theta, want)
+    assert np.array_equal(got.reachable, reach) and not reach.all() and reach.any()
+    assert np.array_equal(got.singularity_margin, np.abs(np.abs(want[..., 1]) - np.pi / 2))
+
+
+def test_compiled_path_on_two_threads_and_on_axis_1(compiled_ik):
+    rng = np.random.default_rng(5)
+    a = np.radians(72.0)
+    R = _edge_batch(a, None, compiled_ik.IK_THREADED_POSES + 4097, rng).reshape(-1, 1, 3, 3)
+    got = solve_ik(a, R, beta1=0.4, beta2=-1.1)
+    from yanarm_core.kinematics.mechanism import mount_rotation
+
+    R_S = np.swapaxes(mount_rotation(0.4, -1.1), -1, -2) @ R
+    want, reach = _ik_closed_form(np.asarray(a), R_S)
+    assert got.theta.shape == R.shape[:-2] + (2, 3)
+    assert np.array_equal(got.theta, want) and np.array_equal(got.reachable, reach)
+    ry90 = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # q on axis 1
+    on_axis = solve_ik(np.pi / 2, np.broadcast_to(ry90, (IK_CHUNK + 1, 3, 3)))
+    want, _ = _ik_closed_form(np.asarray(np.pi / 2), ry90[None])
+    assert np.array_equal(on_axis.theta, np.broadcast_to(want, on_axis.theta.shape))
+    assert np.all(on_axis.theta[..., 0] == 0.0)
+
+
+def test_compiled_path_is_safe_from_many_threads(compiled_ik):
+    import threading
+
+    rng = np.random.default_rng(9)
+    a = np.radians(95.0)
+    R = _edge_batch(a, None, compiled_ik.IK_THREADED_POSES + 1, rng)
+    want, _ = _ik_closed_form(np.asarray(a), R)
+    results = []
+
+    def work():
+        results.append(solve_ik(a, R, validate=False).theta)
+
+    threads = [threading.Thread(target=work) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(results) == 4 and all(np.array_equal(r, want) for r in results)

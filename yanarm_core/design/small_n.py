@@ -48,9 +48,10 @@ from typing import Any
 
 import numpy as np
 
-from ..kinematics.ik import rotations_in_s, solve_ik
+from ..kinematics import ik as _ik
+from ..kinematics.ik import _pose_arguments, rotations_in_s, solve_ik, warm_ik
 from ..kinematics.so3 import Array
-from ..tolerances import AR_OP_TIE_TOL, AXIS_DEGENERACY_TOL, CELL_TOL, REACH_TOL
+from ..tolerances import AR_OP_TIE_TOL, CELL_TOL
 from .indicator import MAX_ENUMERATED_POSES, BestCombination, best_combination
 
 #: Largest pose set evaluated by the loop: the paper-mode enumeration limit (2^12
@@ -88,63 +89,31 @@ def _closed(t):
 
 @_formula
 def _ik_pose(c1, s1, c2, s2, R_S, r, i, theta, margin, d):
-    """Both IK branches of rotation ``R_S[r, i]`` (in S): ``ik._ik_closed_form`` per scalar,
-    for link angles with cosines/sines ``c1, s1`` (axes 1-2) and ``c2, s2`` (axes 2-3).
+    """Both IK branches of rotation ``R_S[r, i]`` (in S): ``ik._ik_closed_form`` per scalar
+    (``ik._pose_arguments``, then the three atan2), for link angles with cosines/sines
+    ``c1, s1`` (axes 1-2) and ``c2, s2`` (axes 2-3).
 
     Writes ``theta[d, i] (2, 3)``, ``margin[d, i] (2,)`` and returns ``reachable``. Indices,
     not array views, are passed: a view per pose costs more than its arithmetic.
     """
-    w10, w11, w12 = c1 * c2, -c1 * s2, -s1
-    qx, qy, qz = R_S[r, i, 0, 0], R_S[r, i, 1, 0], R_S[r, i, 2, 0]
-    rx = c2 * qx - s2 * R_S[r, i, 0, 1]
-    ry = c2 * qy - s2 * R_S[r, i, 1, 1]
-    rz = c2 * qz - s2 * R_S[r, i, 2, 1]
-    s1sq = s1 * s1
-    k = w10 * qx + w11 * qy + w12 * qz
-    ca = (k - c1 * c2) / s1sq
-    cb = (c1 * (1.0 - k) + (c2 - c1)) / s1sq
-    gamma_sq = (1.0 - ca * ca - cb * cb - 2.0 * ca * cb * c1) / s1sq
-    reachable = gamma_sq >= -REACH_TOL
-    root = math.sqrt(max(gamma_sq, 0.0))
-    qw0, qw1, qw2 = qy * w12 - qz * w11, qz * w10 - qx * w12, qx * w11 - qy * w10
-    wr0, wr1, wr2 = w11 * rz - w12 * ry, w12 * rx - w10 * rz, w10 * ry - w11 * rx
-    wdot = w10 * rx + w11 * ry + w12 * rz
-    off_axis = (1.0 - k * k) > AXIS_DEGENERACY_TOL * AXIS_DEGENERACY_TOL
-    for b in range(2):
-        gamma = root * (1.0 if b == 0 else -1.0)  # branch 0: +gamma
-        zx = ca * w10 + cb * c2 - gamma * (s1 * s2)
-        zy = ca * w11 - cb * s2 - gamma * s1 * c2
-        zz = ca * w12 + 0.0  # + 0.0 as NumPy's broadcast sum: -0.0 becomes +0.0 for atan2
-        x2 = s2 * zx + c2 * zy
-        t2 = math.atan2(zz, x2)
-        n2 = math.hypot(x2, zz)
-        ct2 = x2 / n2 if n2 > 0 else 1.0
-        st2 = zz / n2 if n2 > 0 else 0.0
-        zx = ct2 + c2 * c2 * (1.0 - ct2)
-        zy = -s2 * c2 * (1.0 - ct2)
-        zz = s2 * st2
-        y1 = zx * qw0 + zy * qw1 + zz * qw2
-        x1 = zx * qx + zy * qy + zz * qz - k * k
-        if not off_axis:
-            y1, x1 = 0.0, 1.0
-        t1 = math.atan2(y1, x1)
-        n1 = math.hypot(x1, y1)
-        ct, st = x1 / n1, -y1 / n1
-        wdr = wdot * (1.0 - ct)
-        vx = rx * ct + wr0 * st + w10 * wdr
-        vy = ry * ct + wr1 * st + w11 * wdr
-        vz = rz * ct + wr2 * st + w12 * wdr
-        ct, st = ct2, -st2
-        d2 = (c2 * vx - s2 * vy) * (1.0 - ct)
-        q2y = vy * ct - c2 * vz * st - s2 * d2
-        q2z = vz * ct + (c2 * vy + s2 * vx) * st
-        t3 = math.atan2(-q2z, -q2y)
-        theta[d, i, b, 0] = _closed(t1)
-        t2 = _closed(t2)
-        theta[d, i, b, 1] = t2
-        theta[d, i, b, 2] = _closed(t3)
-        margin[d, i, b] = abs(abs(t2) - _HALF_PI)
+    reachable, b0, b1 = _pose_arguments(
+        c1, s1, c2, s2, R_S[r, i, 0, 0], R_S[r, i, 1, 0], R_S[r, i, 2, 0], R_S[r, i, 0, 1],
+        R_S[r, i, 1, 1], R_S[r, i, 2, 1],
+    )  # fmt: skip
+    _ik_branch(b0, theta, margin, d, i, 0)
+    _ik_branch(b1, theta, margin, d, i, 1)
     return reachable
+
+
+@_formula
+def _ik_branch(args, theta, margin, d, i, b):
+    """The three atan2 of one branch's arguments ``(y1, x1, y2, x2, y3, x3)``, into
+    ``theta[d, i, b]`` in (-pi, pi], and its singularity margin ``| |t2| - pi/2 |``."""
+    theta[d, i, b, 0] = _closed(math.atan2(args[0], args[1]))
+    t2 = _closed(math.atan2(args[2], args[3]))
+    theta[d, i, b, 1] = t2
+    theta[d, i, b, 2] = _closed(math.atan2(args[4], args[5]))
+    margin[d, i, b] = abs(abs(t2) - _HALF_PI)
 
 
 @_formula
@@ -424,6 +393,7 @@ def _compile() -> dict[str, Any]:
     from numba import njit  # about 0.3 s to import: only here
 
     scope = dict(globals())
+    scope["_pose_arguments"] = _ik._compiled["pose_arguments"]  # loaded by warm_ik
     for name, f in _FORMULAS.items():
         twin = types.FunctionType(f.__code__, scope, name, f.__defaults__, f.__closure__)
         scope[name] = njit(cache=True)(twin)
@@ -432,7 +402,9 @@ def _compile() -> dict[str, Any]:
 
 def warm_small_n() -> None:
     """Load (or compile, about 2 s when numba's disk cache is cold) the compiled loop now, on
-    a tiny input, so no user request pays for it; later calls take it (:func:`kernel`)."""
+    a tiny input, so no user request pays for it; later calls take it (:func:`kernel`).
+    Loads the compiled path of large IK batches too (``ik.warm_ik``)."""
+    warm_ik()
     with _compile_lock:
         if _compiled:
             return

@@ -7,7 +7,11 @@ off axes 1 and 2) gives (t1, t2), eq. (6); subproblem 1 on ``P2 = w2`` gives t3,
 
 from __future__ import annotations
 
+import math
+import threading
+import types
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -27,6 +31,15 @@ IK_CHUNK = 4096
 #: Poses per chunk of the preallocated-buffer path (one alpha for the whole batch).
 IK_BUFFER_CHUNK = 16384
 _BRANCH_SIGN = np.array([1.0, -1.0])
+#: Poses per chunk of the compiled path: its two staging arrays (atan2's arguments, 2 x 6
+#: floats a pose) and the chunk's output stay in a core's L2 cache (2 MB here).
+IK_KERNEL_CHUNK = 8192
+#: Batches from this size on are split between two threads on the compiled path (each runs
+#: the compiled loop and NumPy's atan2, both without the GIL); below, one thread.
+IK_THREADED_POSES = 65536
+_HALF_PI = math.pi / 2.0
+_compiled: dict[str, Any] = {}
+_compile_lock = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -122,6 +135,15 @@ def solve_ik(
     a2 = a if alpha2 is None else np.asarray(alpha2, dtype=float)
     batch = np.broadcast_shapes(a.shape, a2.shape, R_S.shape[:-2])
     size = int(np.prod(batch))
+    if size > IK_CHUNK and a.ndim == 0 and a2.ndim == 0 and _compiled:
+        # One alpha over many poses, the compiled loop loaded (warm_ik): fused passes.
+        R_flat = np.ascontiguousarray(np.broadcast_to(R_S, batch + (3, 3)).reshape(-1, 3, 3))
+        theta, reachable, margin = _ik_compiled(float(a), float(a2), R_flat)
+        return IKResult(
+            theta=theta.reshape(batch + (2, 3)),
+            reachable=reachable.reshape(batch),
+            singularity_margin=margin.reshape(batch + (2,)),
+        )
     if size > IK_CHUNK and a.ndim == 0 and a2.ndim == 0:
         # One alpha over many poses: the closed form through preallocated buffers.
         R_flat = np.ascontiguousarray(np.broadcast_to(R_S, batch + (3, 3)).reshape(-1, 3, 3))
@@ -423,3 +445,155 @@ def _ik_into(
     out[:, :, 0] = t1
     out[:, :, 1] = t2
     np.copyto(out, np.pi, where=out <= -np.pi)
+
+
+def _pose_arguments(c1, s1, c2, s2, qx, qy, qz, px, py, pz):
+    """The arguments of the three atan2 of :func:`_ik_closed_form` for one rotation with
+    first column ``q = (qx, qy, qz)`` and second ``(px, py, pz)`` (in S): ``(reachable,
+    branch 0, branch 1)``, each branch ``(y1, x1, y2, x2, y3, x3)`` with ti = ``atan2(yi, xi)``.
+
+    The same operations in the same order as the closed form, per scalar, so the same bits
+    (``hypot`` and ``sqrt`` are the C library's, as NumPy's; tests compare exactly). Shared by
+    the compiled path of large batches (:func:`_ik_arguments`, atan2 left to NumPy) and the
+    small-N loop (``design.small_n``, atan2 per scalar).
+    """
+    w10, w11, w12 = c1 * c2, -c1 * s2, -s1
+    rx = c2 * qx - s2 * px
+    ry = c2 * qy - s2 * py
+    rz = c2 * qz - s2 * pz
+    s1sq = s1 * s1
+    k = w10 * qx + w11 * qy + w12 * qz
+    ca = (k - c1 * c2) / s1sq
+    cb = (c1 * (1.0 - k) + (c2 - c1)) / s1sq
+    gamma_sq = (1.0 - ca * ca - cb * cb - 2.0 * ca * cb * c1) / s1sq
+    root = math.sqrt(max(gamma_sq, 0.0))
+    q = (qx, qy, qz, qy * w12 - qz * w11, qz * w10 - qx * w12, qx * w11 - qy * w10)
+    r = (rx, ry, rz, w11 * rz - w12 * ry, w12 * rx - w10 * rz, w10 * ry - w11 * rx)
+    wdot = w10 * rx + w11 * ry + w12 * rz
+    off_axis = (1.0 - k * k) > AXIS_DEGENERACY_TOL * AXIS_DEGENERACY_TOL
+    design = (c1, s1, c2, s2, ca, cb, k, wdot, off_axis)
+    # branch 0: +gamma, branch 1: -gamma (root * -1.0, as the closed form's sign row)
+    b0 = _branch_arguments(root * 1.0, design, q, r)
+    b1 = _branch_arguments(root * -1.0, design, q, r)
+    return gamma_sq >= -REACH_TOL, b0, b1
+
+
+def _branch_arguments(gamma, design, q, r):
+    """One branch of :func:`_pose_arguments`: subproblem 2's ``z`` for root ``gamma``, t2's
+    arguments, z put back on the circle, t1's, then ``q2`` and t3's (paper eqs. 6-8)."""
+    c1, s1, c2, s2, ca, cb, k, wdot, off_axis = design
+    qx, qy, qz, qw0, qw1, qw2 = q
+    rx, ry, rz, wr0, wr1, wr2 = r
+    w10, w11, w12 = c1 * c2, -c1 * s2, -s1
+    zx = ca * w10 + cb * c2 - gamma * (s1 * s2)
+    zy = ca * w11 - cb * s2 - gamma * s1 * c2
+    zz = ca * w12 + 0.0  # + 0.0 as the closed form's broadcast sum: -0.0 -> +0.0
+    x2 = s2 * zx + c2 * zy
+    y2 = zz
+    n2 = math.hypot(x2, zz)
+    ct2 = x2 / n2 if n2 > 0 else 1.0
+    st2 = zz / n2 if n2 > 0 else 0.0
+    zx = ct2 + c2 * c2 * (1.0 - ct2)
+    zy = -s2 * c2 * (1.0 - ct2)
+    zz = s2 * st2
+    y1 = zx * qw0 + zy * qw1 + zz * qw2
+    x1 = zx * qx + zy * qy + zz * qz - k * k
+    if not off_axis:
+        y1, x1 = 0.0, 1.0
+    n1 = math.hypot(x1, y1)
+    ct, st = x1 / n1, -y1 / n1
+    wdr = wdot * (1.0 - ct)
+    vx = rx * ct + wr0 * st + w10 * wdr
+    vy = ry * ct + wr1 * st + w11 * wdr
+    vz = rz * ct + wr2 * st + w12 * wdr
+    ct, st = ct2, -st2
+    d2 = (c2 * vx - s2 * vy) * (1.0 - ct)
+    q2y = vy * ct - c2 * vz * st - s2 * d2
+    q2z = vz * ct + (c2 * vy + s2 * vx) * st
+    return y1, x1, y2, x2, -q2z, -q2y
+
+
+def _ik_arguments(c1, s1, c2, s2, R, lo, hi, Y, X, reach):
+    """:func:`_pose_arguments` of rotations ``R[lo:hi]`` into ``Y, X (hi - lo, 2, 3)`` and
+    ``reach[lo:hi]``; the atan2 are left to NumPy (:func:`_ik_compiled`), whose vectorised
+    atan2 is both faster than the C library's and what the closed form rounds with."""
+    for i in range(lo, hi):
+        p = i - lo
+        reach[i], b0, b1 = _pose_arguments(
+            c1, s1, c2, s2, R[i, 0, 0], R[i, 1, 0], R[i, 2, 0], R[i, 0, 1], R[i, 1, 1], R[i, 2, 1]
+        )
+        for j in range(3):
+            Y[p, 0, j], X[p, 0, j] = b0[2 * j], b0[2 * j + 1]
+            Y[p, 1, j], X[p, 1, j] = b1[2 * j], b1[2 * j + 1]
+
+
+def _ik_finish(theta, margin, lo, hi):
+    """``theta[lo:hi]`` into (-pi, pi] (:func:`_closed_interval`) and ``margin[lo:hi]``
+    (:func:`_margin_wrapped` of t2), in place."""
+    for i in range(lo, hi):
+        for b in range(2):
+            for j in range(3):
+                if theta[i, b, j] <= -math.pi:
+                    theta[i, b, j] = math.pi
+            margin[i, b] = abs(abs(theta[i, b, 1]) - _HALF_PI)
+
+
+def _ik_range(c: tuple[float, float, float, float], R: Array, lo: int, hi: int, out: tuple) -> None:
+    """The compiled path on poses ``lo:hi``, chunk by chunk (staging arrays of its own)."""
+    theta, reach, margin = out
+    m = min(hi - lo, IK_KERNEL_CHUNK)
+    Y, X = np.empty((m, 2, 3)), np.empty((m, 2, 3))
+    arguments, finish = _compiled["arguments"], _compiled["finish"]
+    for a in range(lo, hi, IK_KERNEL_CHUNK):
+        b = min(a + IK_KERNEL_CHUNK, hi)
+        arguments(*c, R, a, b, Y, X, reach)
+        np.arctan2(Y[: b - a], X[: b - a], out=theta[a:b])
+        finish(theta, margin, a, b)
+
+
+def _ik_compiled(alpha1: float, alpha2: float, R: Array) -> tuple[Array, Array, Array]:
+    """``(theta (n, 2, 3), reachable (n,), margin (n, 2))`` of rotations ``R (n, 3, 3)``
+    (C-contiguous, in S) for one pair of link angles: :func:`_ik_closed_form`'s values bit for
+    bit, in two passes over memory (the compiled loop writes atan2's arguments into an
+    in-cache chunk, NumPy's atan2 reads them and writes the angles). Large batches are split
+    in two halves, one per thread (both stages release the GIL)."""
+    n = len(R)
+    # NumPy's cos and sin, as the closed form takes them (not necessarily math's bits).
+    c = tuple(float(f(x)) for x in (alpha1, alpha2) for f in (np.cos, np.sin))
+    out = (np.empty((n, 2, 3)), np.empty(n, dtype=bool), np.empty((n, 2)))
+    if n < IK_THREADED_POSES:
+        _ik_range(c, R, 0, n, out)
+        return out
+    half = (n // 2 + IK_KERNEL_CHUNK - 1) // IK_KERNEL_CHUNK * IK_KERNEL_CHUNK
+    worker = threading.Thread(target=_ik_range, args=(c, R, half, n, out))
+    worker.start()
+    try:
+        _ik_range(c, R, 0, half, out)
+    finally:
+        worker.join()
+    return out
+
+
+def warm_ik() -> None:
+    """Load (or compile, about 1 s when numba's disk cache is cold) the compiled path of
+    :func:`solve_ik` now; until then large batches take the NumPy buffers (no numba import on
+    a one-shot command)."""
+    with _compile_lock:
+        if _compiled:
+            return
+        from numba import njit  # about 0.3 s to import: only here
+
+        # Twins of the functions whose globals name the compiled _pose_arguments.
+        scope = dict(globals())
+        for f in (_branch_arguments, _pose_arguments, _ik_arguments, _ik_finish):
+            twin = types.FunctionType(f.__code__, scope, f.__name__)
+            inline = "never" if f in (_ik_arguments, _ik_finish) else "always"
+            scope[f.__name__] = njit(cache=True, nogil=True, inline=inline)(twin)
+        arguments, finish = scope["_ik_arguments"], scope["_ik_finish"]
+        R = np.eye(3)[None]
+        Y, X, reach = np.empty((1, 2, 3)), np.empty((1, 2, 3)), np.empty(1, dtype=bool)
+        arguments(1.0, 0.5, 1.0, 0.5, R, 0, 1, Y, X, reach)
+        finish(np.zeros((1, 2, 3)), np.empty((1, 2)), 0, 1)
+        _compiled.update(
+            arguments=arguments, finish=finish, pose_arguments=scope["_pose_arguments"]
+        )
