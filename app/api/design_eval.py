@@ -19,14 +19,14 @@ from yanarm_core.design.limits import design_margin, resolve_joint_limits
 from yanarm_core.design.spec import design_spec_from_json
 from yanarm_core.design.sweep import alpha_count, alpha_grid
 from yanarm_core.report import coverage_to_json
-from yanarm_core.report.batch import batch_report
+from yanarm_core.report.batch import batch_report, gc_paused
 from yanarm_core.report.design_report import design_report
 from yanarm_core.report.link_map import link_map_of_ranges
 from yanarm_core.report.optimum import sweep_report
 from yanarm_core.targets.poses import PoseSet, named_pose_set, pose_records_to_set
 
 from .deps import LiveObjects, live_objects
-from .responses import BODY_ERRORS, ReportResponse
+from .responses import BODY_ERRORS, BatchReportResponse, ReportResponse
 from .schemas import CoverageRequest, EvaluateRequest, SweepRequest, TargetsIn
 
 router = APIRouter(tags=["design"], responses=BODY_ERRORS)
@@ -42,15 +42,16 @@ def evaluate(
     # The report of `yanarm evaluate --json` too: the endpoint and the CLI cannot differ.
     spec = design_spec_from_json(req.design_json())
     if req.designs is not None:
-        return ReportResponse(
-            batch_report(
+        with gc_paused():  # tens of thousands of objects: no collections while they are built
+            designs = [{k: d.__dict__[k] for k in d.model_fields_set} for d in req.designs]
+            report = batch_report(
                 spec,
-                [d.model_dump(exclude_unset=True) for d in req.designs],
+                designs,
                 body=live.body if req.clearance else None,
                 field=live.field if req.clearance else None,
                 warnings=req.warnings,
             )
-        )
+            return BatchReportResponse(report)
     if not req.clearance:
         return ReportResponse(design_report(spec))
     return ReportResponse(design_report(spec, body=live.body, field=live.field))

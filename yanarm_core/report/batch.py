@@ -17,8 +17,11 @@ Pure functions of immutable inputs: safe to call from any thread.
 
 from __future__ import annotations
 
+import gc
 import math
-from collections.abc import Mapping, Sequence
+import threading
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -30,7 +33,6 @@ from ..design.spec import BETA_LIMIT, DesignSpec, link_angles_from_json
 from ..design.sweep import feasible_alpha_ranges
 from ..targets.poses import PoseSet, pose_set_to_json
 from ..validation import check_angle_range
-from .design import link_angles_to_json
 from .warnings import MAX_BATCH_RANGE_SCANS, MAX_FRAGILITY_POSES, reach_needs, warnings_of
 
 if TYPE_CHECKING:  # the body (trimesh) is imported only when a report has JL
@@ -138,47 +140,58 @@ def batch_to_json(
     given: :func:`batch_warnings`), link angles (as one design's report: ``alpha_deg`` for
     equal links, ``alpha1_deg``, ``alpha2_deg``) and mount (deg), ``best`` (as in one design's
     report, null where infeasible), the unreachable poses and, with a body, ``jl_m`` and
-    ``jl_link`` (null where infeasible)."""
+    ``jl_link`` (null where infeasible).
+
+    Every number is converted column by column (``np.degrees`` is ``math.degrees`` bit for
+    bit), so the per-design loop only assembles objects."""
     best = batch.best
-    deg = {
-        "beta1_deg": np.degrees(batch.beta1).tolist(),
-        "beta2_deg": np.degrees(batch.beta2).tolist(),
-        "ar_op_deg": np.degrees(best.ar_op).tolist(),
-        "ranges_deg": np.degrees(best.ranges).tolist(),
-        "intervals_deg": np.degrees(best.intervals).tolist(),
-        "spread_deg": np.degrees(best.spread).tolist(),
-    }
-    branches = np.asarray(best.branches).tolist()
+    _check_finite_columns(batch)
     feasible = np.asarray(best.feasible).tolist()
-    # Most designs reach every pose: index only the rows that do not.
-    unreachable: list[list[int]] = [[] for _ in feasible]
-    for k in np.flatnonzero(~batch.reachable.all(axis=1)).tolist():
-        unreachable[k] = np.flatnonzero(~batch.reachable[k]).tolist()
-    alpha1, alpha2 = batch.alpha.tolist(), batch.alpha2.tolist()
-    names = list(names) if names is not None else [None] * len(feasible)
+    B = len(feasible)
+    # link_angles_to_json of every design at once: alpha_deg only where the links are equal.
+    alpha1_deg = np.degrees(batch.alpha).tolist()
+    alpha2_deg = np.degrees(batch.alpha2).tolist()
+    equal = (batch.alpha == batch.alpha2).tolist()
+    beta1_deg = np.degrees(batch.beta1).tolist()
+    beta2_deg = np.degrees(batch.beta2).tolist()
+    ar_op_deg = np.degrees(best.ar_op).tolist()
+    ranges_deg = np.degrees(best.ranges).tolist()
+    intervals_deg = np.degrees(best.intervals).tolist()
+    spread_deg = np.degrees(best.spread).tolist()
+    branches = np.asarray(best.branches).tolist()
+    unreachable = _unreachable_lists(batch.reachable)
+    names = list(names) if names is not None else [None] * B
+    jl: list[float | None] | None = None
+    links: list[str | None] | None = None
+    if batch.clearances is not None:
+        jl = [None if c is None else float(c.jl_m) for c in batch.clearances]
+        links = [None if c is None else c.link for c in batch.clearances]
     designs = []
-    for k, ok in enumerate(feasible):
-        entry: dict[str, Any] = {
-            "name": names[k],
-            **({} if warnings is None else {"warnings": warnings[k]}),
-            **link_angles_to_json(alpha1[k], alpha2[k]),
-            "beta1_deg": deg["beta1_deg"][k],
-            "beta2_deg": deg["beta2_deg"][k],
-            "best": {
-                "ar_op_deg": deg["ar_op_deg"][k],
-                "ranges_deg": deg["ranges_deg"][k],
-                "intervals_deg": deg["intervals_deg"][k],
-                "spread_deg": deg["spread_deg"][k],
+    for k in range(B):
+        entry: dict[str, Any] = {"name": names[k]}
+        if warnings is not None:
+            entry["warnings"] = warnings[k]
+        if equal[k]:
+            entry["alpha_deg"] = alpha1_deg[k]
+        entry["alpha1_deg"] = alpha1_deg[k]
+        entry["alpha2_deg"] = alpha2_deg[k]
+        entry["beta1_deg"] = beta1_deg[k]
+        entry["beta2_deg"] = beta2_deg[k]
+        entry["best"] = (
+            {
+                "ar_op_deg": ar_op_deg[k],
+                "ranges_deg": ranges_deg[k],
+                "intervals_deg": intervals_deg[k],
+                "spread_deg": spread_deg[k],
                 "branches": branches[k],
             }
-            if ok
-            else None,
-            "unreachable": unreachable[k],
-        }
-        if batch.clearances is not None:
-            c = batch.clearances[k]
-            entry["jl_m"] = None if c is None else float(c.jl_m)
-            entry["jl_link"] = None if c is None else c.link
+            if feasible[k]
+            else None
+        )
+        entry["unreachable"] = unreachable[k]
+        if jl is not None and links is not None:
+            entry["jl_m"] = jl[k]
+            entry["jl_link"] = links[k]
         designs.append(entry)
     report: dict[str, Any] = {
         "mode": batch.mode,
@@ -192,6 +205,37 @@ def batch_to_json(
 
         report["body"] = body_to_json(body)
     return report
+
+
+def _check_finite_columns(batch: BatchEvaluation) -> None:
+    """Every number of the designs' entries is finite, or ``RuntimeError`` (a bug: the core
+    promises finite results; the API answers it with a 500, as any report's non-finite number).
+    Checked here, column by column, so the API can encode the designs without a second look
+    at each number."""
+    best = batch.best
+    columns = [batch.alpha, batch.alpha2, batch.beta1, batch.beta2]
+    columns += [best.ar_op, best.ranges, best.intervals, best.spread]
+    if batch.clearances is not None:
+        columns.append(np.array([c.jl_m for c in batch.clearances if c is not None], dtype=float))
+    for column in columns:
+        if not np.all(np.isfinite(column)):
+            raise RuntimeError("report holds a non-finite number: a design's angle, AR_op or JL")
+
+
+def _unreachable_lists(reachable: Any) -> list[list[int]]:
+    """Per design, the indices of the poses ``reachable (B, N)`` says are out of reach; one
+    ``np.nonzero`` for the rows that have any (most designs reach every pose)."""
+    out: list[list[int]] = [[] for _ in range(len(reachable))]
+    rows = np.flatnonzero(~np.all(reachable, axis=1))
+    if rows.size:
+        r, c = np.nonzero(~np.asarray(reachable)[rows])
+        cols = c.tolist()
+        ends = np.cumsum(np.bincount(r, minlength=rows.size)).tolist()
+        start = 0
+        for k, end in zip(rows.tolist(), ends, strict=True):
+            out[k] = cols[start:end]
+            start = end
+    return out
 
 
 def batch_report(
@@ -213,18 +257,9 @@ def batch_report(
     """
     if len(designs) == 0:
         raise ValueError("designs: expected at least one design")
-    angles = np.empty((len(designs), 4))
-    for k, d in enumerate(designs):
-        try:
-            a1, a2 = link_angles_from_json(d, spec)
-        except ValueError as exc:
-            raise ValueError(f"designs[{k}].{exc}") from None
-        angles[k] = (
-            a1,
-            a1 if a2 is None else a2,
-            math.radians(d["beta1_deg"]) if d.get("beta1_deg") is not None else spec.beta1,
-            math.radians(d["beta2_deg"]) if d.get("beta2_deg") is not None else spec.beta2,
-        )
+    angles = _plain_design_angles(spec, designs)
+    if angles is None:
+        angles = _design_angles(spec, designs)
     for j, name in ((2, "beta1"), (3, "beta2")):  # the design-file limits of one design
         check_angle_range(name, angles[:, j], -BETA_LIMIT, BETA_LIMIT)
     equal = bool(np.all(angles[:, 0] == angles[:, 1]))
@@ -249,10 +284,100 @@ def batch_report(
         singularity_margin=spec.singularity_margin if warnings else 0.0,
         **spec.indicator_options(),
     )
-    return batch_to_json(
-        batch,
-        poses=spec.poses,
-        names=[d.get("name") for d in designs],
-        body=body if field else None,
-        warnings=batch_warnings(spec, batch) if warnings else None,
-    )
+    with gc_paused():
+        return batch_to_json(
+            batch,
+            poses=spec.poses,
+            names=[d.get("name") for d in designs],
+            body=body if field else None,
+            warnings=batch_warnings(spec, batch) if warnings else None,
+        )
+
+
+def _design_angles(spec: DesignSpec, designs: Sequence[Mapping[str, Any]]) -> np.ndarray:
+    """``(B, 4)`` link and mount angles (rad) of the designs, one design-file object at a
+    time (``link_angles_from_json``); a message names the design: ``designs[3].alpha_deg``."""
+    angles = np.empty((len(designs), 4))
+    for k, d in enumerate(designs):
+        try:
+            a1, a2 = link_angles_from_json(d, spec)
+        except ValueError as exc:
+            raise ValueError(f"designs[{k}].{exc}") from None
+        angles[k] = (
+            a1,
+            a1 if a2 is None else a2,
+            math.radians(d["beta1_deg"]) if d.get("beta1_deg") is not None else spec.beta1,
+            math.radians(d["beta2_deg"]) if d.get("beta2_deg") is not None else spec.beta2,
+        )
+    return angles
+
+
+#: The keys of a plain batch design (equal links): :func:`_plain_design_angles` reads them
+#: column by column.
+_PLAIN_KEYS = frozenset(("alpha_deg", "beta1_deg", "beta2_deg", "name"))
+_NUMBER_TYPES = frozenset((float, int))
+
+
+def _plain_column(designs: Sequence[Mapping[str, Any]], key: str) -> tuple[Any, Any] | None:
+    """``(radians (B,), given (B,))`` of one angle key of every design (null is absent), or
+    None where a value is not a finite number (``_design_angles`` then words the error)."""
+    values = [d.get(key) for d in designs]
+    given = np.array([v is not None for v in values])
+    present = [v for v in values if v is not None]
+    if not {type(v) for v in present} <= _NUMBER_TYPES:  # bool, str, ...: not a number
+        return None
+    deg = np.zeros(len(values))
+    deg[given] = present
+    if not np.all(np.isfinite(deg)):
+        return None
+    return np.radians(deg), given
+
+
+def _plain_design_angles(
+    spec: DesignSpec, designs: Sequence[Mapping[str, Any]]
+) -> np.ndarray | None:
+    """:func:`_design_angles` of designs that only give ``alpha_deg``, ``beta1_deg``,
+    ``beta2_deg`` (numbers or null) and ``name``, by columns: ``np.radians`` is
+    ``math.radians`` bit for bit, so the angles are the same. None for any other batch
+    (unequal links, a value that is not a finite number): the per-design reading decides it,
+    with its messages."""
+    if not all(d.keys() <= _PLAIN_KEYS for d in designs):
+        return None
+    columns = [_plain_column(designs, key) for key in ("alpha_deg", "beta1_deg", "beta2_deg")]
+    if any(c is None for c in columns):
+        return None
+    (alpha, a_given), (beta1, b1_given), (beta2, b2_given) = columns  # type: ignore[misc]
+    a1, a2 = spec.link_angles
+    angles = np.empty((len(designs), 4))
+    angles[:, 0] = np.where(a_given, alpha, a1)
+    angles[:, 1] = np.where(a_given, alpha, a2)  # alpha_deg sets both links
+    angles[:, 2] = np.where(b1_given, beta1, spec.beta1)
+    angles[:, 3] = np.where(b2_given, beta2, spec.beta2)
+    return angles
+
+
+_GC_LOCK = threading.Lock()
+_gc_pauses = 0
+_gc_was_enabled = False
+
+
+@contextmanager
+def gc_paused() -> Iterator[None]:
+    """No cyclic garbage collection while a large report is built: its tens of thousands of
+    lists and dicts would each trigger collections that walk every live object again (two
+    thirds of a 20,000-design report's time). The objects hold no reference cycles, so
+    reference counting frees them as before; collection resumes when the last of the
+    overlapping pauses (threads of a server) ends."""
+    global _gc_pauses, _gc_was_enabled
+    with _GC_LOCK:
+        if _gc_pauses == 0:
+            _gc_was_enabled = gc.isenabled()
+            gc.disable()
+        _gc_pauses += 1
+    try:
+        yield
+    finally:
+        with _GC_LOCK:
+            _gc_pauses -= 1
+            if _gc_pauses == 0 and _gc_was_enabled:
+                gc.enable()

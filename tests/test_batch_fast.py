@@ -1,0 +1,190 @@
+"""The fast paths of a batch answer give the values of the plain paths, number for number:
+the column-wise reading of plain designs (``report.batch._plain_design_angles``) against the
+one-design-at-a-time reading, the column-wise report against one design's JSON functions, the
+msgspec-encoded answer against ``json.dumps``, and the paused garbage collector."""
+
+from __future__ import annotations
+
+import gc
+import json
+import math
+import struct
+import threading
+
+import numpy as np
+import pytest
+
+from app.api.responses import BatchReportResponse, ReportResponse
+from yanarm_core.design.batch import evaluate_designs
+from yanarm_core.design.spec import design_spec_from_json
+from yanarm_core.report.batch import (
+    _design_angles,
+    _plain_design_angles,
+    batch_report,
+    batch_to_json,
+    gc_paused,
+)
+from yanarm_core.report.design import link_angles_to_json
+
+SPEC = design_spec_from_json({})
+UNEQUAL_BASE = design_spec_from_json({"alpha1_deg": 60.0, "alpha2_deg": 80.0, "beta1_deg": 5.0})
+
+
+def bits(x: float) -> bytes:
+    return struct.pack("<d", x)
+
+
+def random_designs(rng: np.random.Generator, n: int) -> list[dict]:
+    """Plain designs: each key given as a float, an int, null, or left out."""
+    out = []
+    for k in range(n):
+        d: dict = {}
+        for key, lo, hi in (
+            ("alpha_deg", 1, 179),
+            ("beta1_deg", -180, 180),
+            ("beta2_deg", -90, 90),
+        ):
+            kind = rng.integers(4)
+            if kind == 0:
+                d[key] = float(rng.uniform(lo, hi))
+            elif kind == 1:
+                d[key] = int(rng.integers(lo, hi))
+            elif kind == 2:
+                d[key] = None
+        if rng.integers(2):
+            d["name"] = f"d{k}"
+        out.append(d)
+    return out
+
+
+@pytest.mark.parametrize("base", [SPEC, UNEQUAL_BASE], ids=["equal", "unequal base"])
+def test_plain_designs_read_by_columns_equal_the_per_design_reading(base) -> None:
+    rng = np.random.default_rng(11)
+    for n in (1, 7, 500):
+        designs = random_designs(rng, n)
+        fast = _plain_design_angles(base, designs)
+        assert fast is not None
+        slow = _design_angles(base, designs)
+        assert fast.tobytes() == slow.tobytes()  # bit for bit, defaults included
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"alpha_deg": True},
+        {"alpha_deg": "72"},
+        {"beta1_deg": float("nan")},
+        {"beta2_deg": float("inf")},
+        {"alpha1_deg": 60.0},  # unequal links: the per-design reading
+        {"alpha_deg": 72.0, "colour": "red"},
+        {"alpha_deg": [72.0]},
+    ],
+)
+def test_anything_but_plain_numbers_goes_the_per_design_way(bad) -> None:
+    designs = [{"alpha_deg": 80.0}, bad, {"beta1_deg": 3}]
+    assert _plain_design_angles(SPEC, designs) is None
+
+
+@pytest.mark.parametrize(
+    ("bad", "message"),
+    [
+        ({"alpha_deg": True}, "designs[1].alpha_deg: expected a number, got True"),
+        ({"beta1_deg": float("nan")}, "beta1: expected finite numbers"),  # as before
+        ({"alpha_deg": "72"}, "designs[1].alpha_deg: expected a number"),
+    ],
+)
+def test_batch_report_messages_still_name_the_design(bad, message) -> None:
+    with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        batch_report(SPEC, [{"alpha_deg": 80.0}, bad], warnings=False)
+
+
+def test_report_columns_equal_one_designs_json() -> None:
+    rng = np.random.default_rng(3)
+    a1 = rng.uniform(20, 160, 300)
+    a2 = np.where(rng.random(300) < 0.5, a1, rng.uniform(20, 160, 300))
+    b1, b2 = rng.uniform(-90, 90, 300), rng.uniform(-90, 90, 300)
+    batch = evaluate_designs(
+        np.radians(a1),
+        SPEC.poses,
+        alpha2=np.radians(a2),
+        beta1=np.radians(b1),
+        beta2=np.radians(b2),
+    )
+    report = batch_to_json(batch, poses=SPEC.poses)
+    assert (~batch.best.feasible).any() and (~batch.reachable.all(axis=1)).any()
+    for k, entry in enumerate(report["designs"]):
+        angles = link_angles_to_json(float(batch.alpha[k]), float(batch.alpha2[k]))
+        for key, value in angles.items():
+            assert bits(entry[key]) == bits(value)
+        assert set(angles) | {"alpha1_deg"} == {key for key in entry if key.startswith("alpha")}
+        assert entry["beta1_deg"] == math.degrees(batch.beta1[k])
+        assert entry["unreachable"] == [
+            i for i in range(len(SPEC.poses)) if not batch.reachable[k, i]
+        ]
+        if batch.best.feasible[k]:
+            assert entry["best"]["ar_op_deg"] == math.degrees(batch.best.ar_op[k])
+            assert entry["best"]["branches"] == [int(b) for b in batch.best.branches[k]]
+        else:
+            assert entry["best"] is None
+        assert list(entry)[:2] == ["name", "alpha_deg" if angles.get("alpha_deg") else "alpha1_deg"]
+
+
+def test_msgspec_answer_holds_the_same_numbers_as_json_dumps() -> None:
+    rng = np.random.default_rng(5)
+    designs = [
+        {"alpha_deg": float(a), "beta1_deg": float(b)}
+        for a, b in zip(rng.uniform(30, 150, 400), rng.uniform(-90, 90, 400), strict=True)
+    ]
+    report = batch_report(SPEC, designs)
+    fast = json.loads(BatchReportResponse(report).body)
+    plain = json.loads(ReportResponse(report).body)
+    assert fast == plain
+
+    def floats(x):
+        if isinstance(x, float):
+            yield bits(x)
+        elif isinstance(x, dict):
+            for v in x.values():
+                yield from floats(v)
+        elif isinstance(x, list):
+            for v in x:
+                yield from floats(v)
+
+    assert list(floats(fast)) == list(floats(plain))
+
+
+def test_non_finite_numbers_are_still_a_bug_not_an_answer() -> None:
+    batch = evaluate_designs(np.radians([72.0, 80.0]), SPEC.poses)
+    broken = type(batch.best)(
+        **{**batch.best.__dict__, "ar_op": np.array([np.nan, batch.best.ar_op[1]])}
+    )
+    with pytest.raises(RuntimeError, match="non-finite"):
+        batch_to_json(type(batch)(**{**batch.__dict__, "best": broken}), poses=SPEC.poses)
+    report = batch_report(SPEC, [{"alpha_deg": 72.0}], warnings=False)
+    report["poses"][0]["plane_deg"] = math.inf  # outside the checked columns
+    with pytest.raises(RuntimeError, match="non-finite"):
+        BatchReportResponse(report)
+
+
+def test_gc_pauses_nest_across_threads_and_restore_the_collector() -> None:
+    assert gc.isenabled()
+    inside = threading.Event()
+    release = threading.Event()
+
+    def other() -> None:
+        with gc_paused():
+            inside.set()
+            release.wait(5)
+
+    t = threading.Thread(target=other)
+    t.start()
+    inside.wait(5)
+    with gc_paused():
+        assert not gc.isenabled()
+    assert not gc.isenabled()  # the other thread's pause still runs
+    release.set()
+    t.join()
+    assert gc.isenabled()
+    with pytest.raises(KeyError), gc_paused():
+        raise KeyError("x")
+    assert gc.isenabled()
