@@ -16,7 +16,8 @@ The sampling, the lookup, the argmin and the refinement run in compiled kernels
 (:mod:`yanarm_core.body.kernels`, each checked against the NumPy reference kept here, e.g.
 :func:`_refine`); where a point comes within a grid spacing of the surface or leaves the grid
 cube, the NumPy path with its exact sign and distance takes over, so the values are those of
-the reference. The exact distance at the end is a compiled search over every face. These
+the reference. The exact distance at the end is a compiled search over every face (numba
+is imported on first use: the NumPy references here load without it). These
 functions are safe to call from many threads at once: the kernels share no mutable state,
 and the field is read only.
 """
@@ -32,7 +33,6 @@ from numpy.typing import ArrayLike
 from ..kinematics.mechanism import mechanism_axes, mount_rotation
 from ..kinematics.so3 import Array, hat
 from ..validation import check_alpha, check_finite
-from . import kernels
 from .geometry import (
     DEFAULT_LINK_RADII_M,
     DEFAULT_SAMPLES,
@@ -187,6 +187,8 @@ def _refine_exact(
     :func:`~yanarm_core.body.kernels.refine_candidates` and their distances from
     ``field.signed_distance_components`` (the exact sign near the surface, the exact distance
     off the grid), as the reference takes them."""
+    from . import kernels  # numba: imported on use (a one-shot JL needs none)
+
     best = [(np.inf, link, u.copy()) for link, u in starts]
     step = steps.copy()
     for _ in range(REFINE_ROUNDS):
@@ -223,6 +225,8 @@ def _refine_compiled(
     """:func:`_refine` in one compiled call (:func:`~yanarm_core.body.kernels.refine_links`),
     or None where it needs the exact sign or distance (a point within a grid spacing of the
     surface or outside the cube), which only :func:`_refine` takes."""
+    from . import kernels
+
     grid = field.grid
     links = np.array([link for link, _ in starts], dtype=np.int64)
     best, u, exact_needed = kernels.refine_links(
@@ -272,6 +276,8 @@ def design_clearance(
         refine: refine the minimum between samples and evaluate it exactly; ``False`` gives
             the sampled grid minimum only (what the mount maps use).
     """
+    from . import kernels
+
     a = float(check_alpha(alpha))
     a2 = a if alpha2 is None else float(check_alpha(alpha2, "alpha2"))
     iv = check_intervals_batch(intervals)
@@ -355,6 +361,8 @@ def swept_clearance(
     ``design_clearance(..., refine=False)`` by at most twice the grid spacing there.
     ``progress(done, total)`` is called after each chunk.
     """
+    from . import kernels
+
     iv = check_intervals_batch(intervals)
     if iv.ndim != 3:
         raise ValueError(f"intervals: expected shape (B, 3, 2), got {iv.shape}")
