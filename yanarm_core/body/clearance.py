@@ -278,13 +278,9 @@ def design_clearance(
     """
     from . import kernels
 
-    a = float(check_alpha(alpha))
-    a2 = a if alpha2 is None else float(check_alpha(alpha2, "alpha2"))
-    iv = check_intervals_batch(intervals)
-    if iv.shape != (3, 2):
-        raise ValueError(f"intervals: expected shape (3, 2) for one design, got {iv.shape}")
-    b1, b2 = float(check_finite("beta1", beta1)), float(check_finite("beta2", beta2))
-    radii, tube = check_link_radii(link_radii, tube_radius)
+    a, a2, iv, b1, b2, radii, tube = _checked_design(
+        alpha, intervals, alpha2, beta1, beta2, link_radii, tube_radius
+    )
     n1, n2, nl = check_samples(samples)
 
     w = kernels.axes_in_j(a, a2, b1, b2)  # rows: the axes in J
@@ -299,12 +295,7 @@ def design_clearance(
         parts = (d[: n1 * nl], d[n1 * nl :])
         index = [int(np.argmin(x)) for x in parts]
         dmin = [float(x.min()) for x in parts]
-    steps = 1.0 / (np.array([n1, n2, nl]) - 1)
-    # Unit parameters (u1, u2, us) of the smallest sample of each link (swept_points_j order).
-    i1, s1 = divmod(int(index[0]), nl)
-    j1, rest = divmod(int(index[1]), n2 * nl)
-    j2, s2 = divmod(rest, nl)
-    starts = [(0, np.array([i1, 0, s1]) * steps), (1, np.array([j1, j2, s2]) * steps)]
+    starts, steps = _starts(index, (n1, n2, nl))
     exact_sign = True
     if refine:
         candidates = _refine_compiled(a, a2, w, lo, width, starts, steps, radii, field)
@@ -326,6 +317,48 @@ def design_clearance(
         body_point, unsigned = field.closest_point(centre)
         if refine:
             dist = float(np.sign(dist)) * unsigned
+    return _clearance(dist, centre, body_point, tube, link, np.array([t1, t2, u[2]]))
+
+
+def _checked_design(
+    alpha: float,
+    intervals: ArrayLike,
+    alpha2: float | None,
+    beta1: float,
+    beta2: float,
+    link_radii: tuple[float, float],
+    tube_radius: float,
+) -> tuple[float, float, Array, float, float, tuple[float, float], float]:
+    """One design's JL arguments checked: ``(a1, a2, intervals (3, 2), b1, b2, radii, tube)``."""
+    a = float(check_alpha(alpha))
+    a2 = a if alpha2 is None else float(check_alpha(alpha2, "alpha2"))
+    iv = check_intervals_batch(intervals)
+    if iv.shape != (3, 2):
+        raise ValueError(f"intervals: expected shape (3, 2) for one design, got {iv.shape}")
+    b1, b2 = float(check_finite("beta1", beta1)), float(check_finite("beta2", beta2))
+    radii, tube = check_link_radii(link_radii, tube_radius)
+    return a, a2, iv, b1, b2, radii, tube
+
+
+def _starts(
+    index: ArrayLike, samples: tuple[int, int, int]
+) -> tuple[list[tuple[int, Array]], Array]:
+    """The refinement's starts, the unit parameters ``(u1, u2, us)`` of the smallest sample
+    of each link (``index``: its place within the link, ``swept_points_j`` order), and the
+    sample steps."""
+    n1, n2, nl = samples
+    steps = 1.0 / (np.array([n1, n2, nl]) - 1)
+    i1, s1 = divmod(int(index[0]), nl)
+    j1, rest = divmod(int(index[1]), n2 * nl)
+    j2, s2 = divmod(rest, nl)
+    return [(0, np.array([i1, 0, s1]) * steps), (1, np.array([j1, j2, s2]) * steps)], steps
+
+
+def _clearance(
+    dist: float, centre: Array, body_point: Array, tube: float, link: int, params: Array
+) -> Clearance:
+    """The :class:`Clearance` of the centre-line point ``centre`` at signed distance ``dist``
+    from ``body_point``: the tube surface point on the line to the body, JL = dist - tube."""
     offset = body_point - centre
     norm = float(np.linalg.norm(offset))
     direction = offset / norm if norm > 0 else np.zeros(3)
@@ -335,7 +368,7 @@ def design_clearance(
         mechanism_point_j=mech_point,
         body_point_j=body_point,
         link="link1" if link == 0 else "link2",
-        params=np.array([t1, t2, u[2]]),
+        params=params,
     )
 
 
