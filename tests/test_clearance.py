@@ -180,3 +180,32 @@ def test_bad_input(body_field, kwargs, message):
     args = {"alpha": ALPHA, "intervals": PAPER_INTERVALS} | kwargs
     with pytest.raises(ValueError, match=message):
         design_clearance(args.pop("alpha"), args.pop("intervals"), field=body_field, **args)
+
+
+def test_links_off_the_grid_take_the_exact_distance_of_their_samples(tmp_path, body_field):
+    # A 10 cm cube: every centre-line sample (0.14 m and 0.175 m from the centre) lies off
+    # it, so JL comes from the exact distances; the reference: trimesh at the same samples.
+    small = clearance_field(default_body(), cache_dir=tmp_path, half_extent=0.05, resolution=12)
+    poses = preset_pose_set("aaos")
+    designs = [(72.0, -20.0, 30.0), (72.0, -90.0, 0.0), (95.0, 10.0, -10.0)]  # clear, clear, in
+    alpha, b1, b2 = (np.radians([d[i] for d in designs]) for i in range(3))
+    iv = np.stack(
+        [
+            evaluate_design(a, poses, beta1=x, beta2=y).best.intervals
+            for a, x, y in zip(alpha, b1, b2, strict=True)
+        ]
+    )
+    n = (9, 8, 5)  # few samples: trimesh is the reference, and slow
+    got = swept_clearance(alpha, iv, beta1=b1, beta2=b2, field=small, chunk=2, samples=n)
+    on_grid = swept_clearance(alpha, iv, beta1=b1, beta2=b2, field=body_field, samples=n)
+    mesh = default_body().obstacle
+    for k in range(3):
+        pts = ref.link_points(alpha[k], iv[k], DEFAULT_LINK_RADII_M, b1[k], b2[k], n=n)
+        want = (-trimesh.proximity.signed_distance(mesh, pts)).min() - DEFAULT_TUBE_RADIUS_M
+        assert got[k] == pytest.approx(want, abs=1e-9)
+        assert on_grid[k] == pytest.approx(want, abs=2 * body_field.grid.spacing)
+        one = design_clearance(
+            alpha[k], iv[k], beta1=b1[k], beta2=b2[k], field=small, refine=False, samples=n
+        )
+        assert one.jl_m == pytest.approx(want, abs=1e-9)
+    assert got[0] > 0 and got[2] < 0
