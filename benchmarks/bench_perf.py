@@ -9,7 +9,8 @@ Prints Markdown tables of medians. Baselines, same run, same inputs:
 - the mount map: the NumPy sampled minimum of the same mounts (``swept_points_j`` + lookup);
 - the AR_op search: enumeration of every combination (``search="enumerate"``);
 - batch evaluation: the same designs as one request each;
-- the CLI: ``python -c "import numpy"`` (the interpreter floor);
+- the CLI: ``python -c "import numpy"`` (the interpreter floor), and for ``evaluate`` with
+  JL the compiled path in the same one-shot process (the body's record removed);
 - snapshots: the first picture of the run (server and browser start) against the later ones.
 """
 
@@ -360,13 +361,29 @@ def wall(cmd: list[str], env: dict[str, str] | None = None, repeat: int = 5) -> 
 
 
 def cli_rows() -> list[tuple[str, ...]]:
+    from yanarm_core.body.clearance_numpy import save_body_record
+    from yanarm_core.body.model import default_body
+    from yanarm_core.body.sdf import clearance_field, default_cache_dir
+
     py = sys.executable
+    # The one-shot JL reads the body's record and grid from the cache; make sure both exist.
+    save_body_record(default_body(), None, default_cache_dir())
+    clearance_field(default_body())
     floor = wall([py, "-c", "import numpy"])
     t_no_jl = wall([py, "-m", "app", "evaluate", "--no-clearance", "--json"])
     t_jl = wall([py, "-m", "app", "evaluate", "--json"])
-    with tempfile.TemporaryDirectory() as cold:
-        env = {**os.environ, "NUMBA_CACHE_DIR": cold}
-        t_cold = wall([py, "-m", "app", "evaluate", "--json"], env=env, repeat=1)
+    # Baseline: the same command without the body's record, i.e. the compiled path in a
+    # one-shot process (trimesh loads the mesh, numba loads the kernels from its cache).
+    times = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for grid in default_cache_dir().glob(f"sdf-v*-{default_body().content_hash}-*.npz"):
+            (Path(tmp) / grid.name).write_bytes(grid.read_bytes())
+        env = {**os.environ, "YANARM_CACHE_DIR": tmp}
+        for _ in range(3):
+            for record in Path(tmp).glob("body-*.npz"):
+                record.unlink()
+            times.append(wall([py, "-m", "app", "evaluate", "--json"], env=env, repeat=1))
+    t_full = statistics.median(times)
     return [
         (
             "yanarm evaluate --no-clearance, warm disk cache",
@@ -376,11 +393,12 @@ def cli_rows() -> list[tuple[str, ...]]:
             f"python -c 'import numpy' {floor:.2f} s",
         ),
         (
-            "yanarm evaluate (with JL), warm disk cache and numba cache",
+            "yanarm evaluate (with JL), warm disk cache (one-shot NumPy JL)",
             f"{t_jl:.2f} s",
             "<= 0.3 s",
             verdict(t_jl, 0.3),
-            f"without numba's cache (compiles) {t_cold:.1f} s",
+            f"the compiled path (no body record: trimesh, numba) {t_full:.2f} s; "
+            f"--no-clearance {t_no_jl:.2f} s",
         ),
     ]
 

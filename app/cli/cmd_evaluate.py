@@ -122,6 +122,10 @@ def run(args: argparse.Namespace) -> int:
         from .design_rows import read_design_rows
 
         rows = read_design_rows(args.designs)
+    if rows is None and not args.no_clearance:
+        report = one_shot_report(spec)
+        if report is not None:
+            return emit(args, report, table)
     body = field = None
     if not args.no_clearance:
         from yanarm_core.body.model import body_from_path
@@ -129,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
 
         body = body_from_path(spec.body)
         field = clearance_field(body)
+        _record(body, spec.body)
     if rows is not None:
         from yanarm_core.report.batch import batch_report
 
@@ -137,3 +142,52 @@ def run(args: argparse.Namespace) -> int:
     from yanarm_core.report.design_report import design_report  # trimesh: imported on use
 
     return emit(args, design_report(spec, body=body, field=field), table)
+
+
+def one_shot_report(spec: Any) -> dict[str, Any] | None:
+    """``design_report(spec, body=..., field=...)`` of one design with JL from the disk cache
+    in NumPy (``yanarm_core.body.clearance_numpy``: neither trimesh nor numba is imported),
+    or None where the body's record or grid is not cached yet (the caller takes the full
+    path, which records them). The same steps as ``design_report``, JL from
+    ``design_clearance_numpy`` (the compiled path's answer to 1e-9 m, tested)."""
+    from yanarm_core.body.clearance_numpy import (
+        cached_field,
+        design_clearance_numpy,
+        load_cached_body,
+    )
+
+    cached = load_cached_body(spec.body)
+    field = None if cached is None else cached_field(cached)
+    if cached is None or field is None:
+        return None
+    from yanarm_core.design.evaluate import evaluate_spec
+    from yanarm_core.report.clearance import body_to_json, clearance_to_json
+    from yanarm_core.report.design import evaluation_to_json
+    from yanarm_core.report.warnings import design_checks_json
+
+    ev = evaluate_spec(spec)
+    report = evaluation_to_json(
+        ev, alpha=spec.alpha, alpha2=spec.alpha2, beta1=spec.beta1, beta2=spec.beta2,
+        poses=spec.poses,
+    )  # fmt: skip
+    if ev.best is None:
+        report.update(jl_m=None, jl_points_m=None, jl_link=None, body=body_to_json(cached))
+    else:
+        clearance = design_clearance_numpy(
+            spec.alpha, ev.best.intervals, alpha2=spec.alpha2, beta1=spec.beta1,
+            beta2=spec.beta2, field=field,
+        )  # fmt: skip
+        report.update(clearance_to_json(clearance, cached))
+    checks = design_checks_json(spec, ev, jl_m=report.get("jl_m"), jl_link=report.get("jl_link"))
+    return {"warnings": checks.pop("warnings"), **report, **checks}
+
+
+def _record(body: Any, path: str | None) -> None:
+    """Record the body for the next one-shot run (:func:`one_shot_report`); a cache that
+    cannot be written only costs the full path next time."""
+    from yanarm_core.body.clearance_numpy import save_body_record
+
+    try:
+        save_body_record(body, path)
+    except OSError:
+        pass

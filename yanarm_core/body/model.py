@@ -45,12 +45,14 @@ import hashlib
 import threading
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from ..validation import check_finite
-from .mesh_io import check_mesh, load_mesh_parts
+
+if TYPE_CHECKING:  # trimesh (and mesh_io) are imported on use: a one-shot JL from the disk
+    import trimesh  # cache (``clearance_numpy``) needs the body's file and hash, not its mesh
 
 #: Drillis & Contini (1966) ratios (x stature), via Winter (2009) Fig. 4.1.
 DRILLIS_CONTINI = {
@@ -127,9 +129,14 @@ class BodyModel:
 
 def mesh_content_hash(mesh: trimesh.Trimesh) -> str:
     """SHA-256 of the mesh geometry (little-endian float64 vertices, int64 faces), 16 hex."""
+    return content_hash_of(mesh.vertices, mesh.faces)
+
+
+def content_hash_of(vertices: np.ndarray, faces: np.ndarray) -> str:
+    """:func:`mesh_content_hash` of a mesh given as its arrays ``(V, 3)``, ``(F, 3)``."""
     h = hashlib.sha256()
-    h.update(np.ascontiguousarray(mesh.vertices, dtype="<f8").tobytes())
-    h.update(np.ascontiguousarray(mesh.faces, dtype="<i8").tobytes())
+    h.update(np.ascontiguousarray(vertices, dtype="<f8").tobytes())
+    h.update(np.ascontiguousarray(faces, dtype="<i8").tobytes())
     return h.hexdigest()[:16]
 
 
@@ -145,6 +152,8 @@ def _superellipse_ring(cx: float, cy: float, a: float, b: float, z: float) -> np
 
 def loft(rings: list[np.ndarray]) -> trimesh.Trimesh:
     """Watertight mesh through stacked rings of equal size (bottom to top), capped by fans."""
+    import trimesh
+
     n = len(rings[0])
     verts = np.vstack(rings + [rings[0].mean(axis=0)[None], rings[-1].mean(axis=0)[None]])
     bottom, top = len(verts) - 2, len(verts) - 1
@@ -166,6 +175,8 @@ def loft(rings: list[np.ndarray]) -> trimesh.Trimesh:
 
 def _capsule(p0: np.ndarray, p1: np.ndarray, radius: float) -> trimesh.Trimesh:
     """Capsule with its axis from ``p0`` to ``p1`` (trimesh builds it along +Z from 0)."""
+    import trimesh
+
     p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
     axis = p1 - p0
     length = float(np.linalg.norm(axis))
@@ -178,6 +189,8 @@ def _capsule(p0: np.ndarray, p1: np.ndarray, radius: float) -> trimesh.Trimesh:
 
 
 def _parametric_parts(H: float) -> dict[str, trimesh.Trimesh]:
+    import trimesh
+
     dc, ch = DRILLIS_CONTINI, CHOSEN_RATIOS
 
     def z(frac: float) -> float:  # height above the floor -> Z in J
@@ -236,6 +249,10 @@ def body_from_parts(parts: dict[str, trimesh.Trimesh], source: str) -> BodyModel
     A part set without ``right_upper_arm`` gets the default model's upper arm (for drawing;
     JL never uses it).
     """
+    import trimesh
+
+    from .mesh_io import check_mesh
+
     fixed = [m for name, m in parts.items() if name != MOVING_PART]
     if not fixed:
         raise ValueError(
@@ -274,6 +291,8 @@ def parametric_body(stature_m: float = DEFAULT_STATURE_M) -> BodyModel:
 
 def body_to_glb(body: BodyModel) -> bytes:
     """GLB bytes of the body's parts, one named node each (coordinates in J, metres, +Z up)."""
+    import trimesh
+
     scene = trimesh.Scene()
     for name, mesh in body.parts.items():
         scene.add_geometry(mesh, node_name=name, geom_name=name)
@@ -287,6 +306,8 @@ def load_body(path: str | Path, *, source: str | None = None) -> BodyModel:
     with named nodes keeps the names as parts; a node named ``right_upper_arm`` is left out
     of the obstacle. Validation: :func:`yanarm_core.body.mesh_io.load_mesh_parts`.
     """
+    from .mesh_io import load_mesh_parts
+
     parts = load_mesh_parts(path)
     if len(parts) == 1 and MOVING_PART not in parts:
         parts = {"body": next(iter(parts.values()))}
@@ -318,6 +339,16 @@ def _default_body_cached() -> BodyModel:
 @functools.lru_cache(maxsize=8)
 def _load_body_cached(path: str, mtime_ns: int, size: int) -> BodyModel:
     return load_body(path)
+
+
+def body_file(path: str | Path | None) -> Path | None:
+    """The file :func:`body_from_path` reads for ``path``: the default asset for None (None
+    where it is not shipped and the default body is built from its parameters), else the
+    resolved user file (None if there is no such file)."""
+    if path is None:
+        return _ASSET if _ASSET.is_file() else None
+    p = Path(path)
+    return p.resolve() if p.is_file() else None
 
 
 def body_from_path(path: str | Path | None) -> BodyModel:

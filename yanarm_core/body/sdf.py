@@ -39,27 +39,21 @@ threads, the viewer's worker and the mount search. What they share, and why it i
 from __future__ import annotations
 
 import hashlib
-import logging
 import os
-import tempfile
 import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 from numpy.typing import ArrayLike
-from scipy import ndimage
-from scipy.spatial import cKDTree
 
 from ..kinematics.so3 import Array
 from ..validation import check_finite
-from . import kernels
 
-logger = logging.getLogger("yanarm.sdf")
+if TYPE_CHECKING:  # trimesh, scipy and numba are imported on use: loading a cached grid
+    import trimesh  # (``load_sdf_grid``) needs NumPy only
 
-if TYPE_CHECKING:  # body imports mesh_io only; the annotation needs no import at run time
     from .model import BodyModel
 
 #: Half side (m) of the grid cube centred on the shoulder: link radii up to 0.2 m plus
@@ -131,6 +125,8 @@ class SDFGrid:
 
     def interpolate_components(self, comps: Array) -> Array:
         """Trilinear interpolation at points given as components ``(3, N)`` (m)."""
+        from . import kernels
+
         c = np.ascontiguousarray(comps, dtype=float)
         return kernels.trilinear(self.values, self.origin, self.spacing, c.reshape(3, -1))
 
@@ -150,6 +146,8 @@ def _grid_nodes(half_extent: float, n: int) -> tuple[Array, float, Array]:
 
 def _closest_on_faces(mesh: trimesh.Trimesh, points: Array, faces: Array) -> tuple[Array, Array]:
     """Per point, the exact closest point over candidate faces ``(P, K)``: (distance, face)."""
+    import trimesh
+
     P, K = faces.shape
     cp = trimesh.triangles.closest_point(
         mesh.triangles[faces.ravel()], np.repeat(points, K, axis=0)
@@ -177,6 +175,10 @@ def build_sdf_grid(
         resolution: nodes per axis.
         seed: surface-sampling seed (the build is deterministic for a given seed).
     """
+    import trimesh
+    from scipy import ndimage
+    from scipy.spatial import cKDTree
+
     h = float(check_finite("half_extent", half_extent))
     if h <= 0:
         raise ValueError(f"half_extent: expected a positive half side (m), got {h:g}")
@@ -233,6 +235,8 @@ def save_sdf_grid(grid: SDFGrid, path: Path) -> None:
     content hash, the grid parameters and a checksum of the values.
     """
     path.parent.mkdir(parents=True, exist_ok=True)
+    import tempfile
+
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem + "-", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
@@ -307,7 +311,11 @@ def cached_sdf_grid(
     try:
         save_sdf_grid(grid, path)
     except OSError as exc:
-        logger.warning("distance grid not cached at %s (%s)", path, exc.strerror or exc)
+        import logging
+
+        logging.getLogger("yanarm.sdf").warning(
+            "distance grid not cached at %s (%s)", path, exc.strerror or exc
+        )
     return grid, False
 
 
@@ -344,6 +352,8 @@ class ClearanceField:
 
     def _locked_closest_point(self, points: Array) -> tuple[Array, Array]:
         """trimesh's closest point (its r-tree) on the private mesh, under the trimesh lock."""
+        import trimesh
+
         with self._trimesh_lock:
             cp, d, _ = trimesh.proximity.closest_point(self._query_mesh, points)
         return cp, d
@@ -373,6 +383,8 @@ class ClearanceField:
 
     def closest_point(self, q: Array) -> tuple[Array, float]:
         """The exact closest surface point to ``q (3,)`` and its distance (m), unsigned."""
+        from . import kernels
+
         a, b, c = self._corners
         cp, dist, _ = kernels.closest_point_on_triangles(
             np.ascontiguousarray(q, dtype=float), a, b, c, self._face_lo, self._face_hi
