@@ -214,3 +214,29 @@ def test_unequal_link_angles_equal_the_numpy_path(compiled, mode):
     np.testing.assert_array_equal(best.branches, ref.branches)
     np.testing.assert_allclose(best.ar_op, ref.ar_op, atol=TOL)
     assert 0 < int(best.feasible.sum()) < 60  # feasible and infeasible designs both met
+
+
+@pytest.mark.parametrize("mode", ["paper", "consistent"])
+def test_a_sweep_on_two_threads_equals_one_thread_and_each_design(mode, monkeypatch):
+    from yanarm_core.design import sweep
+    from yanarm_core.design.small_n import warm_small_n
+
+    warm_small_n()
+    R = near_singular_rotations(1.2, 5)
+    alphas = np.linspace(0.05, np.pi - 0.05, 1001)
+    alphas2 = rng.uniform(0.05, np.pi - 0.05, alphas.size)  # unequal links too
+    threaded = [sweep.sweep_alpha(R, alphas, mode=mode, beta1=0.3)]
+    threaded.append(sweep.sweep_alpha(R, alphas, alpha2=alphas2, mode=mode, beta1=0.3))
+    monkeypatch.setattr(sweep, "SWEEP_THREADED_DESIGNS", alphas.size + 1)
+    single = [sweep.sweep_alpha(R, alphas, mode=mode, beta1=0.3)]
+    single.append(sweep.sweep_alpha(R, alphas, alpha2=alphas2, mode=mode, beta1=0.3))
+    for t, s in zip(threaded, single, strict=True):
+        assert t.best_index == s.best_index
+        assert np.array_equal(t.feasible, s.feasible) and 0 < t.feasible.sum() < alphas.size
+        for f in ("ar_op", "ranges", "intervals", "spread", "branches"):
+            assert np.array_equal(getattr(t.combos, f), getattr(s.combos, f)), f
+    for i in (0, 500, 501, 1000):  # both halves' ends
+        ev = evaluate_design(alphas[i], R, mode=mode, beta1=0.3)
+        assert threaded[0].feasible[i] == (ev.best is not None)
+        if ev.best is not None:
+            assert threaded[0].ar_op[i] == ev.best.ar_op

@@ -352,6 +352,11 @@ def evaluate_small(
     return theta, reach, margin, best
 
 
+def compiled_loaded() -> bool:
+    """Whether the compiled loop is loaded (:func:`warm_small_n`); it runs without the GIL."""
+    return bool(_compiled)
+
+
 def takes_small_n(designs: int, poses: int) -> bool:
     """Whether ``designs`` designs on ``poses`` poses go through the loop (the compiled one if
     loaded, else plain Python for at most ``PLAIN_FLOAT_DESIGNS``) rather than NumPy."""
@@ -396,7 +401,7 @@ def _compile() -> dict[str, Any]:
     scope["_pose_arguments"] = _ik._compiled["pose_arguments"]  # loaded by warm_ik
     for name, f in _FORMULAS.items():
         twin = types.FunctionType(f.__code__, scope, name, f.__defaults__, f.__closure__)
-        scope[name] = njit(cache=True)(twin)
+        scope[name] = njit(cache=True, nogil=True)(twin)  # threads may share the loop
     return scope
 
 

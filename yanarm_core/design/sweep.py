@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
@@ -21,13 +22,16 @@ from .indicator import (
     check_indicator_options,
     t2_cells,
 )
-from .small_n import evaluate_many_ik
+from .small_n import SMALL_N_POSES, compiled_loaded, evaluate_many_ik
 
 #: Largest number of alpha samples of one sweep (the HTTP API's limit too).
 MAX_SWEEP_SAMPLES = 100_000
 #: Designs solved per chunk: bounds peak memory (about 16 x N x 3 floats per design) and sets
 #: the progress granularity.
 SWEEP_CHUNK = 4096
+#: Designs of a chunk from which the compiled small-N loop runs it as two halves on two
+#: threads (the loop releases the GIL; the designs are independent, so the same result).
+SWEEP_THREADED_DESIGNS = 256
 #: Grid (deg) the feasible alpha ranges are searched on: the slider's and the curve's range.
 FEASIBLE_SEARCH_DEG = (1.0, 179.0, 1.0)
 #: Pose solves of the scan: a pose set larger than 10,000 / 179 poses is scanned on fewer
@@ -108,22 +112,19 @@ def sweep_alpha(
     beta2 = float(check_finite("beta2", beta2))
     R = as_rotations(poses)
     check_indicator_options(mode, spread, range_measure)
+    options = {"mode": mode, "spread": spread, "range_measure": range_measure}
+
+    def best(lo: int, hi: int) -> BestCombination:
+        return evaluate_many_ik(a[lo:hi], R, beta1, beta2, alpha2=a2[lo:hi], **options)[3]
+
+    threaded = compiled_loaded() and len(R) <= SMALL_N_POSES
     parts: list[BestCombination] = []
     for start in range(0, a.size, SWEEP_CHUNK):
-        chunk = a[start : start + SWEEP_CHUNK]
-        chunk2 = a2[start : start + SWEEP_CHUNK]
-        parts.append(
-            evaluate_many_ik(
-                chunk,
-                R,
-                beta1,
-                beta2,
-                mode=mode,
-                spread=spread,
-                range_measure=range_measure,
-                alpha2=chunk2,
-            )[3]
-        )
+        stop = min(start + SWEEP_CHUNK, a.size)
+        if threaded and stop - start >= SWEEP_THREADED_DESIGNS:
+            parts.extend(_two_threads(best, start, stop))
+        else:
+            parts.append(best(start, stop))
         if progress is not None:
             progress(min(start + SWEEP_CHUNK, a.size), a.size)
     combos = BestCombination(
@@ -137,6 +138,31 @@ def sweep_alpha(
         int(np.argmin(np.where(feasible, combos.ar_op, np.inf))) if feasible.any() else None
     )
     return AlphaSweep(alphas=a, feasible=feasible, combos=combos, best_index=best_index)
+
+
+def _two_threads(
+    best: Callable[[int, int], BestCombination], start: int, stop: int
+) -> list[BestCombination]:
+    """``best`` of the designs ``start:stop`` as two halves, the second on a thread of its own
+    (its error, if any, raised here)."""
+    mid = (start + stop) // 2
+    second: list[BestCombination | BaseException] = []
+
+    def run() -> None:
+        try:
+            second.append(best(mid, stop))
+        except BaseException as error:  # re-raised in the caller's thread
+            second.append(error)
+
+    worker = threading.Thread(target=run)
+    worker.start()
+    try:
+        first = best(start, mid)
+    finally:
+        worker.join()
+    if isinstance(second[0], BaseException):
+        raise second[0]
+    return [first, second[0]]
 
 
 @dataclass(frozen=True)
