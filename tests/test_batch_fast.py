@@ -10,12 +10,15 @@ import json
 import math
 import struct
 import threading
+from typing import Annotated
 
 import numpy as np
 import pytest
+from pydantic import Field, TypeAdapter, ValidationError
 
 from app.api.responses import BatchReportResponse, ReportResponse
-from yanarm_core.design.batch import evaluate_designs
+from app.api.schemas import BatchDesignIn, EvaluateRequest, _plainly_valid_designs
+from yanarm_core.design.batch import MAX_BATCH_DESIGNS, evaluate_designs
 from yanarm_core.design.spec import design_spec_from_json
 from yanarm_core.report.batch import (
     _design_angles,
@@ -25,6 +28,7 @@ from yanarm_core.report.batch import (
     gc_paused,
 )
 from yanarm_core.report.design import link_angles_to_json
+from yanarm_core.targets.poses import MAX_POSE_NAME_CHARS
 
 SPEC = design_spec_from_json({})
 UNEQUAL_BASE = design_spec_from_json({"alpha1_deg": 60.0, "alpha2_deg": 80.0, "beta1_deg": 5.0})
@@ -188,3 +192,100 @@ def test_gc_pauses_nest_across_threads_and_restore_the_collector() -> None:
     with pytest.raises(KeyError), gc_paused():
         raise KeyError("x")
     assert gc.isenabled()
+
+
+# The light parse of a batch's designs (app.api.schemas._designs_as_objects) against the
+# models it stands for: the same objects for valid designs, the same errors for bad ones.
+
+MODELS = TypeAdapter(list[BatchDesignIn])
+
+
+class _PlainRequest(EvaluateRequest):
+    """The request with its designs validated by the models only (no light parse)."""
+
+    designs: (
+        Annotated[list[BatchDesignIn], Field(min_length=1, max_length=MAX_BATCH_DESIGNS)] | None
+    ) = None
+
+
+PLAIN_REQUEST = TypeAdapter(_PlainRequest)
+GOOD_VALUES = {
+    "alpha_deg": [1, 72, 72.5, 179.0, 100],
+    "alpha1_deg": [None, 1.0, 179, 60.25],
+    "alpha2_deg": [None, 2, 178.5],
+    "beta1_deg": [-90, -89.5, 0, 33.3, 90.0],
+    "beta2_deg": [-90.0, 0.0, 12, 90],
+    "name": [None, "", "a", "x" * MAX_POSE_NAME_CHARS],
+}
+BAD_VALUES = {
+    "alpha_deg": [None, 0.5, 179.5, True, "72", float("nan"), float("inf"), [72], 10**400],
+    "alpha1_deg": [0, 180, False, "1", float("-inf")],
+    "beta1_deg": [None, 90.01, -91, True, "0", float("nan"), {}],
+    "beta2_deg": [None, 1e9, -1e300, False],
+    "name": [1, True, "x" * (MAX_POSE_NAME_CHARS + 1), ["a"]],
+    "colour": ["red"],
+}
+
+
+def random_batch(rng: np.random.Generator, n: int) -> list[dict]:
+    out = []
+    for _ in range(n):
+        d = {}
+        for key, values in GOOD_VALUES.items():
+            if rng.random() < 0.6:
+                d[key] = values[rng.integers(len(values))]
+        if "alpha_deg" in d:  # alpha_deg with alpha1/alpha2: only equal ones are valid
+            for key in ("alpha1_deg", "alpha2_deg"):
+                if d.get(key) is not None:
+                    d[key] = d["alpha_deg"]
+        out.append(d)
+    return out
+
+
+def dumped(designs: list) -> list[dict]:
+    return [m.model_dump(exclude_unset=True) for m in MODELS.validate_python(designs)]
+
+
+def errors_of(fn) -> list[tuple]:
+    try:
+        fn()
+    except ValidationError as exc:
+        return [(tuple(e["loc"]), e["msg"], e["type"]) for e in exc.errors()]
+    return []
+
+
+def test_valid_designs_are_the_models_objects() -> None:
+    rng = np.random.default_rng(8)
+    for n in (1, 5, 300):
+        designs = random_batch(rng, n)
+        expected = dumped(designs)
+        assert _plainly_valid_designs(designs) is designs  # the light path is the one taken
+        got = EvaluateRequest.model_validate({"designs": designs}).designs
+        assert got == expected  # equal values (the models' floats of given ints compare equal)
+        assert [list(d) for d in got] == [list(d) for d in designs]
+
+
+def test_bad_designs_get_the_models_errors() -> None:
+    rng = np.random.default_rng(9)
+    checked = 0
+    for key, values in BAD_VALUES.items():
+        for bad in values:
+            for n in (1, 40):
+                designs = random_batch(rng, n)
+                k = int(rng.integers(n))
+                designs[k] = {**designs[k], key: bad}
+                expected = errors_of(lambda d=designs: MODELS.validate_python(d))
+                if not expected:  # e.g. alpha1_deg with a different alpha_deg is a model error
+                    continue
+                got = errors_of(lambda d=designs: EvaluateRequest.model_validate({"designs": d}))
+                assert got == [(("designs", *loc), msg, kind) for loc, msg, kind in expected]
+                assert any(loc[1] == k for loc, _, _ in got)
+                checked += 1
+    assert checked > 50
+    unequal = [{"alpha_deg": 70.0, "alpha2_deg": 71.0}]
+    got = errors_of(lambda: EvaluateRequest.model_validate({"designs": unequal}))
+    assert got and got[0][0][:2] == ("designs", 0) and "alpha_deg sets both" in got[0][1]
+    for designs in ([], [{}] * (MAX_BATCH_DESIGNS + 1), "72", [1.0]):
+        got = errors_of(lambda d=designs: EvaluateRequest.model_validate({"designs": d}))
+        expected = errors_of(lambda d=designs: PLAIN_REQUEST.validate_python({"designs": d}))
+        assert got == expected != []

@@ -43,10 +43,9 @@ def evaluate(
     spec = design_spec_from_json(req.design_json())
     if req.designs is not None:
         with gc_paused():  # tens of thousands of objects: no collections while they are built
-            designs = [{k: d.__dict__[k] for k in d.model_fields_set} for d in req.designs]
             report = batch_report(
                 spec,
-                designs,
+                req.designs,  # design-file objects (schemas._designs_as_objects)
                 body=live.body if req.clearance else None,
                 field=live.field if req.clearance else None,
                 warnings=req.warnings,

@@ -14,7 +14,16 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+import annotated_types
+import numpy as np
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidatorFunctionWrapHandler,
+    WrapValidator,
+    model_validator,
+)
 
 from yanarm_core.body.mount import DEFAULT_BETA_RANGE_DEG
 from yanarm_core.budgets import LINK_MAP_BUDGET, LINK_MAP_PAIRS, SWEEP_BUDGET
@@ -253,6 +262,64 @@ class BatchDesignIn(MountIn):
     name: str | None = Field(None, max_length=MAX_POSE_NAME_CHARS, description="label")
 
 
+#: The number types a strict float field takes (``bool`` is not one: ``type(True) is bool``).
+_NUMBER_TYPES = frozenset((float, int))
+
+
+def _numbers_within(values: list[Any], lo: float, hi: float) -> bool:
+    """Every value a number (not a bool) in ``[lo, hi]`` (NaN fails the comparison)."""
+    if not values:
+        return True
+    if not {type(v) for v in values} <= _NUMBER_TYPES:
+        return False
+    try:
+        x = np.array(values, dtype=float)
+    except OverflowError:  # an integer beyond any float: out of range
+        return False
+    return bool(np.all((x >= lo) & (x <= hi)))
+
+
+def _plainly_valid_designs(value: Any) -> list[dict[str, Any]] | None:
+    """The batch ``designs`` as given when :class:`BatchDesignIn` would accept each of them
+    unchanged, checked column by column; None when in any doubt (then the models decide,
+    with their messages)."""
+    if type(value) is not list or not 1 <= len(value) <= MAX_BATCH_DESIGNS:
+        return None
+    keys = BatchDesignIn.model_fields.keys()
+    if not all(type(d) is dict and d.keys() <= keys for d in value):
+        return None
+    for key in ("alpha_deg", "alpha1_deg", "alpha2_deg", "beta1_deg", "beta2_deg"):
+        info = BatchDesignIn.model_fields[key]
+        lo = next(m.ge for m in info.metadata if isinstance(m, annotated_types.Ge))
+        hi = next(m.le for m in info.metadata if isinstance(m, annotated_types.Le))
+        column = [d[key] for d in value if key in d]
+        if info.default is None:  # optional: null is absent
+            column = [v for v in column if v is not None]
+        if not _numbers_within(column, lo, hi):
+            return None
+    for d in value:
+        name = d.get("name")
+        if name is not None and (type(name) is not str or len(name) > MAX_POSE_NAME_CHARS):
+            return None
+        both = d.get("alpha_deg")
+        if both is not None and any(
+            d.get(k) not in (None, both) for k in ("alpha1_deg", "alpha2_deg")
+        ):
+            return None  # alpha_deg against a different alpha1/alpha2: the model's message
+    return value
+
+
+def _designs_as_objects(value: Any, handler: ValidatorFunctionWrapHandler) -> Any:
+    """A batch's designs as design-file objects (``model_dump(exclude_unset=True)`` of each
+    :class:`BatchDesignIn`): plainly valid ones without building 20,000 models
+    (``_plainly_valid_designs``), any other through the models, whose errors name the design
+    (``["body", "designs", 3, "alpha_deg"]``) as before."""
+    plain = _plainly_valid_designs(value)
+    if plain is not None:
+        return plain
+    return [d.model_dump(exclude_unset=True) for d in handler(value)]
+
+
 class EvaluateRequest(DesignIn):
     """A design to score with AR_op (paper section 3), and its clearance JL to the body.
 
@@ -265,8 +332,14 @@ class EvaluateRequest(DesignIn):
         description="include JL to the server's body (as `yanarm evaluate`; false: "
         "as `--no-clearance`)",
     )
+    # Validated by the models' schema (the OpenAPI entry), held as design-file objects.
     designs: (
-        Annotated[list[BatchDesignIn], Field(min_length=1, max_length=MAX_BATCH_DESIGNS)] | None
+        Annotated[
+            list[BatchDesignIn],
+            Field(min_length=1, max_length=MAX_BATCH_DESIGNS),
+            WrapValidator(_designs_as_objects),
+        ]
+        | None
     ) = Field(
         None,
         description=f"batch: designs (alpha_deg or alpha1_deg/alpha2_deg, beta1_deg, beta2_deg, "
