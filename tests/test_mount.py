@@ -193,3 +193,35 @@ def test_consistent_mode_admits_fewer_combinations(result, field):
     assert not np.any(c.feasible & ~result.feasible)
     both = c.feasible & result.feasible
     assert np.all(c.ar_op[both] >= result.ar_op[both] - 1e-12)
+
+
+@pytest.mark.parametrize("alpha2", [None, np.radians(95.0)])
+def test_a_grid_on_two_threads_equals_one_thread_and_one_mount_at_a_time(
+    field, monkeypatch, alpha2
+):
+    from yanarm_core.body.clearance import swept_clearance
+
+    g1 = np.radians(np.arange(-90.0, 91.0, 10.0))
+    g2 = np.radians(np.arange(-60.0, 61.0, 10.0))
+    monkeypatch.setattr(mount_mod, "CHUNK", 64)  # several chunks, each split in two
+    monkeypatch.setattr(mount_mod, "THREADED_MOUNTS", 8)
+    args = dict(alpha2=alpha2, beta1_grid=g1, beta2_grid=g2, field=field)
+    two = optimise_mount(ALPHA, POSES, **args)
+    monkeypatch.setattr(mount_mod, "THREADED_MOUNTS", g1.size * g2.size + 1)
+    one = optimise_mount(ALPHA, POSES, **args)
+    assert two.feasible.sum() >= 50
+    np.testing.assert_array_equal(two.jl, one.jl)  # NaN where infeasible, in both
+    np.testing.assert_array_equal(two.ar_op, one.ar_op)
+    assert two.best.index == one.best.index and two.best.jl_m == one.best.jl_m
+    i, j = np.nonzero(two.feasible)
+    for k in (0, len(i) // 2, len(i) - 1):  # both halves' ends, one mount each
+        alone = swept_clearance(
+            ALPHA,
+            two.intervals[i[k], j[k]][None],
+            alpha2=alpha2,
+            beta1=g1[i[k]],
+            beta2=g2[j[k]],
+            field=field,
+            samples=MOUNT_SAMPLES,
+        )
+        assert two.jl[i[k], j[k]] == alone[0]

@@ -393,7 +393,7 @@ def _closest_on_triangle(p, a, b, c):
     return a[0] + abx * v + acx * w, a[1] + aby * v + acy * w, a[2] + abz * v + acz * w
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)  # the mount map runs it on two threads
 def mount_minima(alpha1, alpha2, w, lo, width, n1, n2, nl, r1, r2, values, origin, spacing):
     """Per design ``b`` (``alpha1``, ``alpha2 (B,)``, ``w (B, 3, 3)``, ``lo``/``width (B, 3)``), the smallest
     grid value over its swept samples and that sample ``(dmin (B,), point (B, 3),

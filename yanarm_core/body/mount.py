@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..design.indicator import MODES, RANGE_MEASURES, SPREADS, best_combination
+from ..design.sweep import in_two_halves
 from ..grids import inclusive_count, inclusive_grid
 from ..kinematics.ik import solve_ik
 from ..kinematics.so3 import Array
@@ -40,6 +41,9 @@ DEFAULT_BETA_RANGE_DEG = (-90.0, 90.0, 2.0)
 MOUNT_SAMPLES = (16, 16, 6)
 #: Mounts per vectorised chunk (IK, AR_op and JL together); one progress call each.
 CHUNK = 512
+#: Feasible mounts of a chunk from which their sampled JL (the compiled
+#: ``kernels.mount_minima``, without the GIL) runs as two halves on two threads.
+THREADED_MOUNTS = 64
 
 
 @dataclass(frozen=True)
@@ -200,18 +204,25 @@ def optimise_mount(
         intervals[sl] = combo.intervals
         ar_op[sl] = np.where(combo.feasible, combo.ar_op, np.nan)
         ok = np.flatnonzero(combo.feasible) + start
-        if ok.size:
-            jl[ok] = swept_clearance(
+
+        def sampled_jl(lo: int, hi: int, ok: Array = ok) -> Array:
+            k = ok[lo:hi]
+            return swept_clearance(
                 a,
-                intervals[ok],
+                intervals[k],
                 alpha2=a2,
-                beta1=b1[ok],
-                beta2=b2[ok],
+                beta1=b1[k],
+                beta2=b2[k],
                 field=field,
                 link_radii=link_radii,
                 tube_radius=tube_radius,
                 samples=samples,
             )
+
+        if ok.size >= THREADED_MOUNTS:  # each mount's minimum is its own: the same values
+            jl[ok] = np.concatenate(in_two_halves(sampled_jl, 0, ok.size))
+        elif ok.size:
+            jl[ok] = sampled_jl(0, ok.size)
         if progress is not None:
             progress(sl.stop, total)
 

@@ -7,6 +7,7 @@ import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -23,6 +24,8 @@ from .indicator import (
     t2_cells,
 )
 from .small_n import SMALL_N_POSES, compiled_loaded, evaluate_many_ik
+
+T = TypeVar("T")
 
 #: Largest number of alpha samples of one sweep (the HTTP API's limit too).
 MAX_SWEEP_SAMPLES = 100_000
@@ -122,7 +125,7 @@ def sweep_alpha(
     for start in range(0, a.size, SWEEP_CHUNK):
         stop = min(start + SWEEP_CHUNK, a.size)
         if threaded and stop - start >= SWEEP_THREADED_DESIGNS:
-            parts.extend(_two_threads(best, start, stop))
+            parts.extend(in_two_halves(best, start, stop))
         else:
             parts.append(best(start, stop))
         if progress is not None:
@@ -140,13 +143,11 @@ def sweep_alpha(
     return AlphaSweep(alphas=a, feasible=feasible, combos=combos, best_index=best_index)
 
 
-def _two_threads(
-    best: Callable[[int, int], BestCombination], start: int, stop: int
-) -> list[BestCombination]:
-    """``best`` of the designs ``start:stop`` as two halves, the second on a thread of its own
-    (its error, if any, raised here)."""
+def in_two_halves(best: Callable[[int, int], T], start: int, stop: int) -> list[T]:
+    """``best`` of the items ``start:stop`` as two halves, the second on a thread of its own
+    (its error, if any, raised here): for work that releases the GIL (compiled loops)."""
     mid = (start + stop) // 2
-    second: list[BestCombination | BaseException] = []
+    second: list[T | BaseException] = []
 
     def run() -> None:
         try:
