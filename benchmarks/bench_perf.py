@@ -6,7 +6,12 @@ Prints Markdown tables of medians. Baselines, same run, same inputs:
 - JL of one design: the NumPy reference of the same steps (``swept_points_j``,
   ``scipy.ndimage.map_coordinates``, the NumPy refinement ``clearance._refine`` and a NumPy
   closest point over every face), and trimesh's exact ``signed_distance`` of the same points;
-- the mount map: the NumPy sampled minimum of the same mounts (``swept_points_j`` + lookup);
+- the mount map: the same search on one thread, and the NumPy sampled minimum of the same
+  mounts (``swept_points_j`` + lookup);
+- the alpha sweep: the same compiled loop on one thread, and ``evaluate_design`` per alpha;
+- batched IK: the same compiled path on one thread, the NumPy buffers (before ``warm_ik``),
+  the closed form without buffers, one call per pose; and its stages alone (the compiled loop,
+  the C library's hypot in it, NumPy's atan2);
 - the AR_op search: enumeration of every combination (``search="enumerate"``);
 - batch evaluation: the same designs as one request each;
 - the CLI: ``python -c "import numpy"`` (the interpreter floor), and for ``evaluate`` with
@@ -17,6 +22,7 @@ Prints Markdown tables of medians. Baselines, same run, same inputs:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -25,6 +31,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -33,10 +40,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import median_seconds, print_table  # noqa: E402
 
 from yanarm_core import forward_kinematics, solve_ik  # noqa: E402
+from yanarm_core.design import sweep  # noqa: E402
 from yanarm_core.design.evaluate import evaluate_design  # noqa: E402
 from yanarm_core.design.indicator import best_combination  # noqa: E402
 from yanarm_core.design.small_n import warm_small_n  # noqa: E402
 from yanarm_core.design.sweep import alpha_grid, sweep_alpha  # noqa: E402
+from yanarm_core.kinematics import ik  # noqa: E402
 from yanarm_core.kinematics.ik import IK_CHUNK, _ik_closed_form  # noqa: E402
 from yanarm_core.targets.poses import preset_pose_set  # noqa: E402
 
@@ -92,21 +101,51 @@ def core_rows() -> list[tuple[str, ...]]:
         )
     )
     alphas = alpha_grid(math.radians(1), math.radians(179), math.radians(0.1))
-    t_sweep = median_seconds(lambda: sweep_alpha(poses, alphas), repeat=9)
+    t_sweep = median_seconds(lambda: sweep_alpha(poses, alphas), repeat=31)
+    with patched(sweep, "SWEEP_THREADED_DESIGNS", len(alphas) + 1):
+        t_sweep_1 = median_seconds(lambda: sweep_alpha(poses, alphas), repeat=31)
     t_loop = median_seconds(lambda: [evaluate_design(a, poses) for a in alphas[::20]], repeat=3)
     t_loop *= len(alphas) / len(alphas[::20])
     rows.append(
         (
-            f"alpha sweep 1..179 step 0.1 ({len(alphas)} alphas, 4 poses)",
+            f"alpha sweep 1..179 step 0.1 ({len(alphas)} alphas, 4 poses), compiled loop, 2 threads",
             ms(t_sweep),
             "<= 2.5 ms",
             verdict(t_sweep, 2.5e-3),
+            f"the same loop on one thread {ms(t_sweep_1)} ({t_sweep_1 / t_sweep:.2f}x the time); "
             f"loop of evaluate_design {t_loop / t_sweep:.0f}x slower",
         )
     )
+    rows.extend(ik_rows())
+    return rows
+
+
+@contextlib.contextmanager
+def patched(module: object, name: str, value: object) -> Iterator[None]:
+    """A module constant set to ``value`` for the block (a same-run baseline)."""
+    saved = getattr(module, name)
+    setattr(module, name, value)
+    try:
+        yield
+    finally:
+        setattr(module, name, saved)
+
+
+def ik_rows() -> list[tuple[str, ...]]:
+    """Batched IK (compiled path, loaded by warm_small_n) against the NumPy buffers and the
+    unbuffered closed form of the same run, and the stages that bound it."""
     rng = np.random.default_rng(0)
-    R = forward_kinematics(ALPHA, rng.uniform(-np.pi, np.pi, (1_000_000, 3))).rotation_j
-    t_ik = median_seconds(lambda: solve_ik(ALPHA, R, validate=False), repeat=5)
+    n = 1_000_000
+    R = forward_kinematics(ALPHA, rng.uniform(-np.pi, np.pi, (n, 3))).rotation_j
+    t_ik = median_seconds(lambda: solve_ik(ALPHA, R, validate=False), repeat=9)
+    with patched(ik, "IK_THREADED_POSES", n + 1):
+        t_ik_1 = median_seconds(lambda: solve_ik(ALPHA, R, validate=False), repeat=9)
+    loaded = dict(ik._compiled)
+    ik._compiled.clear()  # the NumPy buffers: what solve_ik does before warm_ik
+    try:
+        t_buf = median_seconds(lambda: solve_ik(ALPHA, R, validate=False), repeat=5)
+    finally:
+        ik._compiled.update(loaded)
     t_one = median_seconds(lambda: [solve_ik(ALPHA, R[i]) for i in range(2000)], repeat=3) / 2000
 
     def unbuffered() -> None:  # the closed form in 4k chunks, new arrays for every operation
@@ -114,17 +153,38 @@ def core_rows() -> list[tuple[str, ...]]:
             _ik_closed_form(np.asarray(ALPHA), R[lo : lo + IK_CHUNK])
 
     t_plain = median_seconds(unbuffered, repeat=5)
-    rows.append(
+    # The stages of the compiled path, one thread, on 1 M poses (6 atan2 and 4 hypot a pose).
+    m = ik.IK_KERNEL_CHUNK
+    Y, X = rng.standard_normal((2, m, 2, 3))
+    out, reach = np.empty((m, 2, 3)), np.empty(n, dtype=bool)
+    c = (math.cos(ALPHA), math.sin(ALPHA)) * 2
+    chunks = range(0, n - m + 1, m)
+    args = ik._compiled["arguments"]
+    t_args = median_seconds(lambda: [args(*c, R, a, a + m, Y, X, reach) for a in chunks], 5)
+    t_atan = median_seconds(lambda: [np.arctan2(Y, X, out=out) for _ in chunks], repeat=5)
+    t_hypot = median_seconds(lambda: [np.hypot(Y, X, out=out) for _ in chunks], repeat=5)
+    scale = n / (len(chunks) * m)
+    t_args, t_atan, t_hypot = t_args * scale, t_atan * scale, t_hypot * scale * 4 / 6
+    return [
         (
-            "batched IK, 1 M poses",
+            "batched IK, 1 M poses, compiled path (warm_ik), 2 threads",
             f"{1 / t_ik:.2f} M poses/s",
             ">= 5 M poses/s",
             verdict(1e6 / t_ik, 5e6, larger_is_better=True),
-            f"the same closed form without buffers {1 / t_plain:.2f} M poses/s "
-            f"({t_plain / t_ik:.2f}x the time); a NumPy call per pose {t_one * 1e6 / t_ik:.0f}x",
-        )
-    )
-    return rows
+            f"one thread {1 / t_ik_1:.2f} M/s; the NumPy buffers (before warm_ik) "
+            f"{1 / t_buf:.2f} M/s ({t_buf / t_ik:.2f}x the time); the closed form without "
+            f"buffers {1 / t_plain:.2f} M/s; a NumPy call per pose {t_one * 1e6 / t_ik:.0f}x",
+        ),
+        (
+            "batched IK, 1 M poses, stages of one thread",
+            f"{ms(t_args)} + {ms(t_atan)}",
+            "",
+            "",
+            f"the compiled loop (atan2's arguments) {ms(t_args)}, of which the C library's "
+            f"hypot alone (4 a pose, as NumPy's np.hypot) {ms(t_hypot)}; NumPy's vectorised "
+            f"atan2 (6 a pose) {ms(t_atan)}",
+        ),
+    ]
 
 
 def random_theta(n: int, rng: np.random.Generator) -> np.ndarray:
@@ -244,9 +304,16 @@ def jl_rows() -> list[tuple[str, ...]]:
         )
     ]
     g = beta_grid(*(math.radians(v) for v in DEFAULT_BETA_RANGE_DEG))
+    from yanarm_core.body import mount
+
     t_mount = median_seconds(
-        lambda: optimise_mount(ALPHA, poses, beta1_grid=g, beta2_grid=g, field=field), repeat=3
+        lambda: optimise_mount(ALPHA, poses, beta1_grid=g, beta2_grid=g, field=field), repeat=5
     )
+    with patched(mount, "THREADED_MOUNTS", g.size * g.size + 1):
+        t_mount_1 = median_seconds(
+            lambda: optimise_mount(ALPHA, poses, beta1_grid=g, beta2_grid=g, field=field),
+            repeat=5,
+        )
     result = optimise_mount(ALPHA, poses, beta1_grid=g, beta2_grid=g, field=field)
     ok = np.flatnonzero(result.feasible.ravel())
     B1, B2 = np.meshgrid(g, g, indexing="ij")
@@ -263,11 +330,12 @@ def jl_rows() -> list[tuple[str, ...]]:
     t_np_sub = median_seconds(numpy_minima, repeat=3) * len(ok) / len(sub)
     rows.append(
         (
-            f"mount grid {len(g)} x {len(g)} with JL ({len(ok)} feasible mounts)",
+            f"mount grid {len(g)} x {len(g)} with JL ({len(ok)} feasible mounts), 2 threads",
             f"{t_mount:.3g} s",
             "<= 0.5 s",
             verdict(t_mount, 0.5),
-            f"the NumPy sampled minima alone of the same mounts {t_np_sub:.3g} s "
+            f"one thread {t_mount_1:.3g} s ({t_mount_1 / t_mount:.2f}x the time); the NumPy "
+            f"sampled minima alone of the same mounts {t_np_sub:.3g} s "
             f"({t_np_sub / t_mount:.1f}x the whole search)",
         )
     )
