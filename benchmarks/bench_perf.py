@@ -156,11 +156,11 @@ def ik_rows() -> list[tuple[str, ...]]:
     # The stages of the compiled path, one thread, on 1 M poses (6 atan2 and 4 hypot a pose).
     m = ik.IK_KERNEL_CHUNK
     Y, X = rng.standard_normal((2, m, 2, 3))
-    out, reach = np.empty((m, 2, 3)), np.empty(n, dtype=bool)
+    out, reach, W = np.empty((m, 2, 3)), np.empty(n, dtype=bool), np.empty((8, m, 2))
     c = (math.cos(ALPHA), math.sin(ALPHA)) * 2
     chunks = range(0, n - m + 1, m)
     args = ik._compiled["arguments"]
-    t_args = median_seconds(lambda: [args(*c, R, a, a + m, Y, X, reach) for a in chunks], 5)
+    t_args = median_seconds(lambda: [args(*c, R, a, a + m, Y, X, reach, W) for a in chunks], 5)
     t_atan = median_seconds(lambda: [np.arctan2(Y, X, out=out) for _ in chunks], repeat=5)
     t_hypot = median_seconds(lambda: [np.hypot(Y, X, out=out) for _ in chunks], repeat=5)
     scale = n / (len(chunks) * m)

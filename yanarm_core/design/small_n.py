@@ -49,7 +49,7 @@ from typing import Any
 import numpy as np
 
 from ..kinematics import ik as _ik
-from ..kinematics.ik import _pose_arguments, rotations_in_s, solve_ik, warm_ik
+from ..kinematics.ik import _ik_arguments, rotations_in_s, solve_ik, warm_ik
 from ..kinematics.so3 import Array
 from ..tolerances import AR_OP_TIE_TOL, CELL_TOL
 from .indicator import MAX_ENUMERATED_POSES, BestCombination, best_combination
@@ -88,32 +88,22 @@ def _closed(t):
 
 
 @_formula
-def _ik_pose(c1, s1, c2, s2, R_S, r, i, theta, margin, d):
-    """Both IK branches of rotation ``R_S[r, i]`` (in S): ``ik._ik_closed_form`` per scalar
-    (``ik._pose_arguments``, then the three atan2), for link angles with cosines/sines
-    ``c1, s1`` (axes 1-2) and ``c2, s2`` (axes 2-3).
+def _ik_design(c1, s1, c2, s2, R_S, r, theta, margin, reach, d, Y, X, W):
+    """Both IK branches of the rotations ``R_S[r] (N, 3, 3)`` (in S): ``ik._ik_closed_form``
+    per scalar (``ik._ik_arguments``, then the three atan2), for link angles with
+    cosines/sines ``c1, s1`` (axes 1-2) and ``c2, s2`` (axes 2-3); ``Y, X, W`` scratch.
 
-    Writes ``theta[d, i] (2, 3)``, ``margin[d, i] (2,)`` and returns ``reachable``. Indices,
-    not array views, are passed: a view per pose costs more than its arithmetic.
+    Writes ``theta[d] (N, 2, 3)``, ``margin[d] (N, 2)`` and ``reach[d] (N,)``.
     """
-    reachable, b0, b1 = _pose_arguments(
-        c1, s1, c2, s2, R_S[r, i, 0, 0], R_S[r, i, 1, 0], R_S[r, i, 2, 0], R_S[r, i, 0, 1],
-        R_S[r, i, 1, 1], R_S[r, i, 2, 1],
-    )  # fmt: skip
-    _ik_branch(b0, theta, margin, d, i, 0)
-    _ik_branch(b1, theta, margin, d, i, 1)
-    return reachable
-
-
-@_formula
-def _ik_branch(args, theta, margin, d, i, b):
-    """The three atan2 of one branch's arguments ``(y1, x1, y2, x2, y3, x3)``, into
-    ``theta[d, i, b]`` in (-pi, pi], and its singularity margin ``| |t2| - pi/2 |``."""
-    theta[d, i, b, 0] = _closed(math.atan2(args[0], args[1]))
-    t2 = _closed(math.atan2(args[2], args[3]))
-    theta[d, i, b, 1] = t2
-    theta[d, i, b, 2] = _closed(math.atan2(args[4], args[5]))
-    margin[d, i, b] = abs(abs(t2) - _HALF_PI)
+    n = R_S.shape[1]
+    _ik_arguments(c1, s1, c2, s2, R_S[r], 0, n, Y, X, reach[d], W)
+    for i in range(n):
+        for b in range(2):
+            theta[d, i, b, 0] = _closed(math.atan2(Y[i, b, 0], X[i, b, 0]))
+            t2 = _closed(math.atan2(Y[i, b, 1], X[i, b, 1]))
+            theta[d, i, b, 1] = t2
+            theta[d, i, b, 2] = _closed(math.atan2(Y[i, b, 2], X[i, b, 2]))
+            margin[d, i, b] = abs(abs(t2) - _HALF_PI)
 
 
 @_formula
@@ -258,13 +248,14 @@ def evaluate_kernel(c1, s1, c2, s2, R_S, consistent, circular, spread, tie_tol):
     lo = np.empty(3)
     width = np.empty(3)
     buf = np.empty(n)
+    Y, X, W = np.empty((n, 2, 3)), np.empty((n, 2, 3)), np.empty((8, n, 2))  # IK scratch
     plo = np.empty((n + 1, 3))
     phi = np.empty((n + 1, 3))
     for d in range(nb):
         r = 0 if R_S.shape[0] == 1 else d
+        _ik_design(c1[d], s1[d], c2[d], s2[d], R_S, r, theta, margin, reach, d, Y, X, W)
         all_reach = True
         for i in range(n):
-            reach[d, i] = _ik_pose(c1[d], s1[d], c2[d], s2[d], R_S, r, i, theta, margin, d)
             all_reach = all_reach and reach[d, i]
         feasible[d] = False
         if not all_reach:
@@ -398,7 +389,7 @@ def _compile() -> dict[str, Any]:
     from numba import njit  # about 0.3 s to import: only here
 
     scope = dict(globals())
-    scope["_pose_arguments"] = _ik._compiled["pose_arguments"]  # loaded by warm_ik
+    scope["_ik_arguments"] = _ik._compiled["arguments"]  # loaded by warm_ik
     for name, f in _FORMULAS.items():
         twin = types.FunctionType(f.__code__, scope, name, f.__defaults__, f.__closure__)
         scope[name] = njit(cache=True, nogil=True)(twin)  # threads may share the loop

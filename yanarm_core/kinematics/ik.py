@@ -447,84 +447,89 @@ def _ik_into(
     np.copyto(out, np.pi, where=out <= -np.pi)
 
 
-def _pose_arguments(c1, s1, c2, s2, qx, qy, qz, px, py, pz):
-    """The arguments of the three atan2 of :func:`_ik_closed_form` for one rotation with
-    first column ``q = (qx, qy, qz)`` and second ``(px, py, pz)`` (in S): ``(reachable,
-    branch 0, branch 1)``, each branch ``(y1, x1, y2, x2, y3, x3)`` with ti = ``atan2(yi, xi)``.
+def _ik_arguments(c1, s1, c2, s2, R, lo, hi, Y, X, reach, W):
+    """The arguments of the three atan2 of :func:`_ik_closed_form` for rotations ``R[lo:hi]``
+    (in S), both branches: writes ``Y, X (hi - lo, 2, 3)`` (t1, t2, t3 = ``atan2(Y, X)``) and
+    ``reach[lo:hi]``; ``W (8, >= hi - lo, 2)`` is scratch.
 
     The same operations in the same order as the closed form, per scalar, so the same bits
-    (``hypot`` and ``sqrt`` are the C library's, as NumPy's; tests compare exactly). Shared by
-    the compiled path of large batches (:func:`_ik_arguments`, atan2 left to NumPy) and the
-    small-N loop (``design.small_n``, atan2 per scalar).
+    (``hypot`` and ``sqrt`` are the C library's, as NumPy's; tests compare exactly). Three
+    passes split at the two ``hypot`` (calls into the C library, about half the time), so the
+    arithmetic between them runs in loops of its own; the per-pose terms are recomputed in
+    each pass (the same bits) rather than stored. Shared by the compiled path of large batches
+    (:func:`_ik_compiled`, the atan2 left to NumPy, whose vectorised atan2 is both faster than
+    the C library's and what the closed form rounds with) and the small-N loop
+    (``design.small_n``, atan2 per scalar).
     """
+    m = hi - lo
     w10, w11, w12 = c1 * c2, -c1 * s2, -s1
-    rx = c2 * qx - s2 * px
-    ry = c2 * qy - s2 * py
-    rz = c2 * qz - s2 * pz
     s1sq = s1 * s1
-    k = w10 * qx + w11 * qy + w12 * qz
-    ca = (k - c1 * c2) / s1sq
-    cb = (c1 * (1.0 - k) + (c2 - c1)) / s1sq
-    gamma_sq = (1.0 - ca * ca - cb * cb - 2.0 * ca * cb * c1) / s1sq
-    root = math.sqrt(max(gamma_sq, 0.0))
-    q = (qx, qy, qz, qy * w12 - qz * w11, qz * w10 - qx * w12, qx * w11 - qy * w10)
-    r = (rx, ry, rz, w11 * rz - w12 * ry, w12 * rx - w10 * rz, w10 * ry - w11 * rx)
-    wdot = w10 * rx + w11 * ry + w12 * rz
-    off_axis = (1.0 - k * k) > AXIS_DEGENERACY_TOL * AXIS_DEGENERACY_TOL
-    design = (c1, s1, c2, s2, ca, cb, k, wdot, off_axis)
-    # branch 0: +gamma, branch 1: -gamma (root * -1.0, as the closed form's sign row)
-    b0 = _branch_arguments(root * 1.0, design, q, r)
-    b1 = _branch_arguments(root * -1.0, design, q, r)
-    return gamma_sq >= -REACH_TOL, b0, b1
+    # Subproblem 2 (eq. 6): gamma, z, t2's arguments (W[0] = x2, W[1] = z_z).
+    for p in range(m):
+        i = lo + p
+        qx, qy, qz = R[i, 0, 0], R[i, 1, 0], R[i, 2, 0]
+        k = w10 * qx + w11 * qy + w12 * qz
+        ca = (k - c1 * c2) / s1sq
+        cb = (c1 * (1.0 - k) + (c2 - c1)) / s1sq
+        gamma_sq = (1.0 - ca * ca - cb * cb - 2.0 * ca * cb * c1) / s1sq
+        reach[i] = gamma_sq >= -REACH_TOL
+        root = math.sqrt(max(gamma_sq, 0.0))
+        for b in range(2):
+            gamma = root * (1.0 if b == 0 else -1.0)  # branch 0: +gamma
+            zx = ca * w10 + cb * c2 - gamma * (s1 * s2)
+            zy = ca * w11 - cb * s2 - gamma * s1 * c2
+            W[1, p, b] = ca * w12 + 0.0  # + 0.0 as the closed form's sum: -0.0 -> +0.0
+            W[0, p, b] = s2 * zx + c2 * zy
+    _hypot_into(W[0], W[1], W[2], m)
+    # z back on the circle about w2 (W[6], W[7] = cos, sin t2); t1's arguments (W[3], W[4]).
+    for p in range(m):
+        i = lo + p
+        qx, qy, qz = R[i, 0, 0], R[i, 1, 0], R[i, 2, 0]
+        k = w10 * qx + w11 * qy + w12 * qz
+        qw0, qw1, qw2 = qy * w12 - qz * w11, qz * w10 - qx * w12, qx * w11 - qy * w10
+        off_axis = (1.0 - k * k) > AXIS_DEGENERACY_TOL * AXIS_DEGENERACY_TOL
+        for b in range(2):
+            x2, zz, n2 = W[0, p, b], W[1, p, b], W[2, p, b]
+            ct2 = x2 / n2 if n2 > 0 else 1.0
+            st2 = zz / n2 if n2 > 0 else 0.0
+            zx = ct2 + c2 * c2 * (1.0 - ct2)
+            zy = -s2 * c2 * (1.0 - ct2)
+            zz = s2 * st2
+            y1 = zx * qw0 + zy * qw1 + zz * qw2
+            x1 = zx * qx + zy * qy + zz * qz - k * k
+            if not off_axis:
+                y1, x1 = 0.0, 1.0
+            W[3, p, b], W[4, p, b], W[6, p, b], W[7, p, b] = x1, y1, ct2, st2
+    _hypot_into(W[3], W[4], W[5], m)
+    # Subproblem 1 on P2 = w2 (eq. 8): q2 = exp(-w2^ t2) exp(-w1^ t1) R_S w2, t3's arguments.
+    for p in range(m):
+        i = lo + p
+        rx = c2 * R[i, 0, 0] - s2 * R[i, 0, 1]
+        ry = c2 * R[i, 1, 0] - s2 * R[i, 1, 1]
+        rz = c2 * R[i, 2, 0] - s2 * R[i, 2, 1]
+        wr0, wr1, wr2 = w11 * rz - w12 * ry, w12 * rx - w10 * rz, w10 * ry - w11 * rx
+        wdot = w10 * rx + w11 * ry + w12 * rz
+        for b in range(2):
+            x1, y1, n1 = W[3, p, b], W[4, p, b], W[5, p, b]
+            ct, st = x1 / n1, -y1 / n1
+            wdr = wdot * (1.0 - ct)
+            vx = rx * ct + wr0 * st + w10 * wdr
+            vy = ry * ct + wr1 * st + w11 * wdr
+            vz = rz * ct + wr2 * st + w12 * wdr
+            ct, st = W[6, p, b], -W[7, p, b]
+            d2 = (c2 * vx - s2 * vy) * (1.0 - ct)
+            q2y = vy * ct - c2 * vz * st - s2 * d2
+            q2z = vz * ct + (c2 * vy + s2 * vx) * st
+            Y[p, b, 0], X[p, b, 0] = y1, x1
+            Y[p, b, 1], X[p, b, 1] = W[1, p, b], W[0, p, b]
+            Y[p, b, 2], X[p, b, 2] = -q2z, -q2y
 
 
-def _branch_arguments(gamma, design, q, r):
-    """One branch of :func:`_pose_arguments`: subproblem 2's ``z`` for root ``gamma``, t2's
-    arguments, z put back on the circle, t1's, then ``q2`` and t3's (paper eqs. 6-8)."""
-    c1, s1, c2, s2, ca, cb, k, wdot, off_axis = design
-    qx, qy, qz, qw0, qw1, qw2 = q
-    rx, ry, rz, wr0, wr1, wr2 = r
-    w10, w11, w12 = c1 * c2, -c1 * s2, -s1
-    zx = ca * w10 + cb * c2 - gamma * (s1 * s2)
-    zy = ca * w11 - cb * s2 - gamma * s1 * c2
-    zz = ca * w12 + 0.0  # + 0.0 as the closed form's broadcast sum: -0.0 -> +0.0
-    x2 = s2 * zx + c2 * zy
-    y2 = zz
-    n2 = math.hypot(x2, zz)
-    ct2 = x2 / n2 if n2 > 0 else 1.0
-    st2 = zz / n2 if n2 > 0 else 0.0
-    zx = ct2 + c2 * c2 * (1.0 - ct2)
-    zy = -s2 * c2 * (1.0 - ct2)
-    zz = s2 * st2
-    y1 = zx * qw0 + zy * qw1 + zz * qw2
-    x1 = zx * qx + zy * qy + zz * qz - k * k
-    if not off_axis:
-        y1, x1 = 0.0, 1.0
-    n1 = math.hypot(x1, y1)
-    ct, st = x1 / n1, -y1 / n1
-    wdr = wdot * (1.0 - ct)
-    vx = rx * ct + wr0 * st + w10 * wdr
-    vy = ry * ct + wr1 * st + w11 * wdr
-    vz = rz * ct + wr2 * st + w12 * wdr
-    ct, st = ct2, -st2
-    d2 = (c2 * vx - s2 * vy) * (1.0 - ct)
-    q2y = vy * ct - c2 * vz * st - s2 * d2
-    q2z = vz * ct + (c2 * vy + s2 * vx) * st
-    return y1, x1, y2, x2, -q2z, -q2y
-
-
-def _ik_arguments(c1, s1, c2, s2, R, lo, hi, Y, X, reach):
-    """:func:`_pose_arguments` of rotations ``R[lo:hi]`` into ``Y, X (hi - lo, 2, 3)`` and
-    ``reach[lo:hi]``; the atan2 are left to NumPy (:func:`_ik_compiled`), whose vectorised
-    atan2 is both faster than the C library's and what the closed form rounds with."""
-    for i in range(lo, hi):
-        p = i - lo
-        reach[i], b0, b1 = _pose_arguments(
-            c1, s1, c2, s2, R[i, 0, 0], R[i, 1, 0], R[i, 2, 0], R[i, 0, 1], R[i, 1, 1], R[i, 2, 1]
-        )
-        for j in range(3):
-            Y[p, 0, j], X[p, 0, j] = b0[2 * j], b0[2 * j + 1]
-            Y[p, 1, j], X[p, 1, j] = b1[2 * j], b1[2 * j + 1]
+def _hypot_into(x, y, out, m):
+    """``out[:m] = hypot(x[:m], y[:m])`` for ``(>= m, 2)`` arrays (the C library's, as NumPy's)."""
+    for p in range(m):
+        for b in range(2):
+            out[p, b] = math.hypot(x[p, b], y[p, b])
 
 
 def _ik_finish(theta, margin, lo, hi):
@@ -542,11 +547,11 @@ def _ik_range(c: tuple[float, float, float, float], R: Array, lo: int, hi: int, 
     """The compiled path on poses ``lo:hi``, chunk by chunk (staging arrays of its own)."""
     theta, reach, margin = out
     m = min(hi - lo, IK_KERNEL_CHUNK)
-    Y, X = np.empty((m, 2, 3)), np.empty((m, 2, 3))
+    Y, X, W = np.empty((m, 2, 3)), np.empty((m, 2, 3)), np.empty((8, m, 2))
     arguments, finish = _compiled["arguments"], _compiled["finish"]
     for a in range(lo, hi, IK_KERNEL_CHUNK):
         b = min(a + IK_KERNEL_CHUNK, hi)
-        arguments(*c, R, a, b, Y, X, reach)
+        arguments(*c, R, a, b, Y, X, reach, W)
         np.arctan2(Y[: b - a], X[: b - a], out=theta[a:b])
         finish(theta, margin, a, b)
 
@@ -583,17 +588,14 @@ def warm_ik() -> None:
             return
         from numba import njit  # about 0.3 s to import: only here
 
-        # Twins of the functions whose globals name the compiled _pose_arguments.
+        # Twins of the functions whose globals name the compiled _hypot_into.
         scope = dict(globals())
-        for f in (_branch_arguments, _pose_arguments, _ik_arguments, _ik_finish):
+        for f in (_hypot_into, _ik_arguments, _ik_finish):
             twin = types.FunctionType(f.__code__, scope, f.__name__)
-            inline = "never" if f in (_ik_arguments, _ik_finish) else "always"
-            scope[f.__name__] = njit(cache=True, nogil=True, inline=inline)(twin)
+            scope[f.__name__] = njit(cache=True, nogil=True)(twin)
         arguments, finish = scope["_ik_arguments"], scope["_ik_finish"]
         R = np.eye(3)[None]
         Y, X, reach = np.empty((1, 2, 3)), np.empty((1, 2, 3)), np.empty(1, dtype=bool)
-        arguments(1.0, 0.5, 1.0, 0.5, R, 0, 1, Y, X, reach)
+        arguments(1.0, 0.5, 1.0, 0.5, R, 0, 1, Y, X, reach, np.empty((8, 1, 2)))
         finish(np.zeros((1, 2, 3)), np.empty((1, 2)), 0, 1)
-        _compiled.update(
-            arguments=arguments, finish=finish, pose_arguments=scope["_pose_arguments"]
-        )
+        _compiled.update(arguments=arguments, finish=finish)
