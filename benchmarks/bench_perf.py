@@ -13,7 +13,8 @@ Prints Markdown tables of medians. Baselines, same run, same inputs:
   the closed form without buffers, one call per pose; and its stages alone (the compiled loop,
   the C library's hypot in it, NumPy's atan2);
 - the AR_op search: enumeration of every combination (``search="enumerate"``);
-- batch evaluation: the same designs as one request each;
+- batch evaluation: the same designs as one request each; requests go from this process over
+  raw keep-alive HTTP to ``yanarm serve`` in its own process (alpha varied per request);
 - the CLI: ``python -c "import numpy"`` (the interpreter floor), and for ``evaluate`` with
   JL the compiled path in the same one-shot process (the body's record removed);
 - snapshots: the first picture of the run (server and browser start) against the later ones.
@@ -22,10 +23,12 @@ Prints Markdown tables of medians. Baselines, same run, same inputs:
 from __future__ import annotations
 
 import argparse
+import asyncio
 import contextlib
 import json
 import math
 import os
+import signal
 import statistics
 import subprocess
 import sys
@@ -33,11 +36,12 @@ import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from urllib.parse import urlsplit
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import median_seconds, print_table  # noqa: E402
+from common import http_exchange, median_seconds, print_table  # noqa: E402
 
 from yanarm_core import forward_kinematics, solve_ik  # noqa: E402
 from yanarm_core.design import sweep  # noqa: E402
@@ -342,11 +346,66 @@ def jl_rows() -> list[tuple[str, ...]]:
     return rows
 
 
-def batch_rows() -> list[tuple[str, ...]]:
+def _json_request(host: str, body: dict) -> bytes:
+    """A raw keep-alive ``POST /api/evaluate`` of ``body``."""
+    data = json.dumps(body).encode()
+    head = (
+        f"POST /api/evaluate HTTP/1.1\r\nHost: {host}\r\nContent-Type: application/json\r\n"
+        f"Content-Length: {len(data)}\r\n\r\n"
+    )
+    return head.encode() + data
+
+
+def _served_seconds(url: str, bodies: list[dict], repeat: int = 1) -> list[float]:
+    """Seconds of each request of ``bodies`` (``repeat`` rounds, after one warm-up request)
+    on one keep-alive connection to the server at ``url``: raw HTTP/1.1 from this process,
+    the server in its own (a client library in the server's process would share its GIL)."""
+    parts = urlsplit(url)
+    raws = [_json_request(parts.netloc, b) for b in bodies]
+
+    async def run() -> list[float]:
+        reader, writer = await asyncio.open_connection(parts.hostname, parts.port)
+        try:
+            assert await http_exchange(reader, writer, raws[0]) == 200
+            times = []
+            for _ in range(repeat):
+                for raw in raws:
+                    t0 = time.perf_counter()
+                    status = await http_exchange(reader, writer, raw)
+                    times.append(time.perf_counter() - t0)
+                    assert status == 200, status
+            return times
+        finally:
+            writer.close()
+
+    return asyncio.run(run())
+
+
+def _in_process_httpx_seconds(bodies: list[dict]) -> float:
+    """The median of the same requests from httpx in the server's own process (a
+    ``BackgroundServer``), as the table measured them before: client and server share a GIL."""
     import httpx
 
     from app.settings import Settings
     from app.web import BackgroundServer
+
+    with (
+        BackgroundServer(Settings(port=0)) as server,
+        httpx.Client(base_url=server.url, timeout=600) as client,
+    ):
+        times = []
+        for body in [bodies[0], *bodies]:
+            t0 = time.perf_counter()
+            r = client.post("/api/evaluate", json=body)
+            times.append(time.perf_counter() - t0)
+            assert r.status_code == 200, r.text
+    return statistics.median(times[1:])
+
+
+def batch_rows() -> list[tuple[str, ...]]:
+    from bench_api import start_server
+
+    from yanarm_core.body.sdf import default_cache_dir
 
     rng = np.random.default_rng(2)
     designs = [
@@ -358,64 +417,64 @@ def batch_rows() -> list[tuple[str, ...]]:
             strict=True,
         )
     ]
-    rows = []
-    with (
-        BackgroundServer(Settings(port=0)) as server,
-        httpx.Client(base_url=server.url, timeout=600) as client,
-    ):
-
-        def post(body: dict) -> None:
-            r = client.post("/api/evaluate", json=body)
-            assert r.status_code == 200, r.text
-
-        t_one = median_seconds(lambda: post({"clearance": False}), repeat=101)
-        t_one_jl = median_seconds(lambda: post({}), repeat=101)
+    # One design per request: a new link angle every time (what a user's slider sends), so
+    # nothing that depends on alpha can be answered from a cache; the default design (alpha
+    # 72, beta 0, aaos) sent over and over is the note beside it.
+    alphas = rng.uniform(55, 110, 301)
+    varied = [{"alpha_deg": float(a)} for a in alphas]
+    varied_no_jl = [{"alpha_deg": float(a), "clearance": False} for a in alphas]
+    quiet = {"warnings": False}
+    proc, url = start_server(str(default_cache_dir()))
+    try:
+        t_one_jl = statistics.median(_served_seconds(url, varied))
+        t_one = statistics.median(_served_seconds(url, varied_no_jl))
+        t_fixed_jl = statistics.median(_served_seconds(url, [{}] * 301))
         # Throughput rows without the per-design warnings ("warnings": false, the switch for
         # pipelines); the cost of the warnings is a row of its own.
-        quiet = {"warnings": False}
-        t_batch = median_seconds(
-            lambda: post({"designs": designs, "clearance": False, **quiet}), repeat=3
+        t_batch = statistics.median(
+            _served_seconds(url, [{"designs": designs, "clearance": False, **quiet}], repeat=3)
         )
-        t_batch_jl = median_seconds(lambda: post({"designs": designs[:2000], **quiet}), repeat=3)
-        t_batch_warn = median_seconds(
-            lambda: post({"designs": designs[:2000], "clearance": False}), repeat=3
+        t_batch_jl = statistics.median(
+            _served_seconds(url, [{"designs": designs[:2000], **quiet}], repeat=3)
         )
-    rows.append(
+        t_batch_warn = statistics.median(
+            _served_seconds(url, [{"designs": designs[:2000], "clearance": False}], repeat=3)
+        )
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=30)
+    t_httpx_jl = _in_process_httpx_seconds(varied[:101])
+    rows = [
         (
-            "POST /api/evaluate, one connection, with JL (p50)",
+            "POST /api/evaluate, one connection, with JL (p50; alpha varied per request)",
             ms(t_one_jl),
             "<= 2 ms",
             verdict(t_one_jl, 2e-3),
-            f"without JL {ms(t_one)}",
-        )
-    )
-    rows.append(
+            f"without JL {ms(t_one)}; the default design every time {ms(t_fixed_jl)}; httpx in "
+            f"the server's process (as measured before) {ms(t_httpx_jl)}",
+        ),
         (
             "batch evaluation, 20,000 designs in one request, no JL, warnings off",
             f"{len(designs) / t_batch:,.0f} designs/s",
             ">= 20,000 designs/s",
             verdict(len(designs) / t_batch, 2e4, larger_is_better=True),
             f"{t_one * len(designs) / t_batch:.0f}x one request per design",
-        )
-    )
-    rows.append(
+        ),
         (
             "batch evaluation, 2,000 designs in one request, with JL, warnings off",
             f"{2000 / t_batch_jl:,.0f} designs/s",
             ">= 2,000 designs/s",
             verdict(2000 / t_batch_jl, 2e3, larger_is_better=True),
             f"{t_one_jl * 2000 / t_batch_jl:.1f}x one request per design",
-        )
-    )
-    rows.append(
+        ),
         (
             "batch evaluation, 2,000 designs, no JL, with each design's warnings",
             f"{2000 / t_batch_warn:,.0f} designs/s",
             "",
             "",
             f"warnings off {len(designs) / t_batch:,.0f} designs/s",
-        )
-    )
+        ),
+    ]
     return rows
 
 

@@ -21,6 +21,8 @@ NO_CONTENT = 204
 METHOD_NOT_ALLOWED = 405
 #: The methods a route of this app may have.
 CANDIDATE_METHODS = ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE")
+#: Most (path, method) answers remembered before the memory starts again.
+MATCH_CACHE_SIZE = 1024
 
 
 class AllowedMethods:
@@ -29,10 +31,22 @@ class AllowedMethods:
     def __init__(self, app: ASGIApp, fastapi_app: FastAPI) -> None:
         self.app = app
         self.fastapi_app = fastapi_app
+        # Whether a path has a method depends on the path and the method only (the routes
+        # are fixed once the app is built): remembered, so a request does not walk every
+        # route here as well as in the router (about 0.1 ms). Bounded: anyone sends paths.
+        self._known: dict[tuple[str, str, str, str], bool] = {}
 
     def _matches(self, scope: Scope, method: str) -> bool:
-        probe = {**scope, "method": method}
-        return any(r.matches(probe)[0] == Match.FULL for r in self.fastapi_app.router.routes)
+        key = (scope["type"], scope.get("root_path", ""), scope["path"], method)
+        known = self._known.get(key)
+        if known is None:
+            probe = {**scope, "method": method}
+            routes = self.fastapi_app.router.routes
+            known = any(r.matches(probe)[0] == Match.FULL for r in routes)
+            if len(self._known) >= MATCH_CACHE_SIZE:
+                self._known.clear()
+            self._known[key] = known
+        return known
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http" or self._matches(scope, scope["method"]):

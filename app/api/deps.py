@@ -31,6 +31,9 @@ class LiveObjects:
     stopping: threading.Event = field(default_factory=threading.Event)
 
 
-def live_objects(request: Request) -> LiveObjects:
-    """FastAPI dependency: the running app's :class:`LiveObjects`."""
+async def live_objects(request: Request) -> LiveObjects:
+    """FastAPI dependency: the running app's :class:`LiveObjects`.
+
+    ``async`` although it only reads an attribute: FastAPI runs a plain ``def`` dependency in
+    its thread pool, a hand-off to a worker thread and back (about 0.2 ms) on every request."""
     return request.app.state.live
