@@ -168,7 +168,8 @@ def test_paper_mode_beyond_its_limit_is_refused_by_name():
 
 
 @pytest.mark.parametrize(
-    ("opt", "value"), [("mode", "fast"), ("spread", "mad"), ("range_measure", "arc")]
+    ("opt", "value"),
+    [("mode", "fast"), ("spread", "mad"), ("range_measure", "arc"), ("search", "greedy")],
 )
 def test_bad_options_name_the_allowed_values(opt, value):
     with pytest.raises(ValueError, match=f"{opt}: expected one of"):
@@ -215,3 +216,12 @@ def test_infeasible_designs_report_zeros_and_branch_minus_one():
         assert got.ranges.tolist() == [0.0, 0.0, 0.0]
         assert got.intervals.tolist() == [[0.0, 0.0]] * 3
         assert got.branches.tolist() == [-1, -1, -1, -1]
+
+
+def test_joint_intervals_default_to_the_papers_linear_measure():
+    # 170 and -170 deg: max - min is 340 deg; the circular arc between them would be 20
+    theta = np.radians([[170.0, 10.0, -5.0], [-170.0, 30.0, 5.0]])
+    lo, width = joint_intervals(theta)
+    np.testing.assert_allclose(np.degrees(width), [340.0, 20.0, 10.0])
+    np.testing.assert_allclose(np.degrees(lo), [-170.0, 10.0, -5.0])
+    assert np.degrees(joint_intervals(theta, "circular")[1][0]) == pytest.approx(20.0)

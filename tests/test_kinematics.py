@@ -160,3 +160,15 @@ def test_moving_axes_s_batches_over_theta_and_alpha():
     per_alpha = [moving_axes_s(x, th[0]) for x in a]
     np.testing.assert_allclose(moving_axes_s(a, th[0]), per_alpha, atol=1e-15)
     np.testing.assert_allclose(moving_axes_s(a[1], th[0])[0], mechanism_axes(a[1])[0])
+
+
+def test_fk_and_moving_axes_broadcast_link_angles_against_one_joint_vector():
+    a = np.radians([40.0, 72.0, 130.0])
+    th = np.radians([20.0, -35.0, 50.0])
+    R = forward_kinematics(a, th).rotation_j
+    assert R.shape == (3, 3, 3)
+    for k in range(3):
+        np.testing.assert_allclose(R[k], forward_kinematics(a[k], th).rotation_j, atol=1e-15)
+    axes = moving_axes_s(a[:, None], np.broadcast_to(th, (4, 3)))
+    assert axes.shape == (3, 4, 3, 3)
+    np.testing.assert_allclose(axes[2, 3], moving_axes_s(a[2], th), atol=1e-15)

@@ -26,6 +26,10 @@ def test_sp1_degenerate_point_on_axis():
     w = np.array([0.0, 0.0, 1.0])
     r = paden_kahan_1(w, [0, 0, 2.0], [0, 0, 2.0])
     assert r.degenerate and r.theta == 0.0 and r.solvable
+    # within the tolerance of the axis, off it by rounding: still degenerate, theta 0 (not the
+    # 90 deg that atan2 of the tiny residues would give)
+    r = paden_kahan_1(w, [1e-13, 0, 2.0], [0, 1e-13, 2.0])
+    assert r.degenerate and r.theta == 0.0
 
 
 def test_sp1_no_exact_solution_is_flagged():
