@@ -240,3 +240,24 @@ def test_a_sweep_on_two_threads_equals_one_thread_and_each_design(mode, monkeypa
         assert threaded[0].feasible[i] == (ev.best is not None)
         if ev.best is not None:
             assert threaded[0].ar_op[i] == ev.best.ar_op
+
+
+def test_the_compiled_loops_ik_is_the_closed_form_bit_for_bit():
+    # The loop stops before the atan2, which NumPy's vectorised loop takes for every design,
+    # and its hypot is the C library's, as NumPy's, so its joint angles, reach and margins
+    # are solve_ik's exactly (random, unreachable, near-singular and exactly singular poses,
+    # equal and unequal links). Plain Python's math.hypot is Python's own: there the loop
+    # agrees to TOL (the tests above).
+    R = np.concatenate([random_rotations(6), near_singular_rotations(1.1, 6)])
+    a1 = rng.uniform(0.05, np.pi - 0.05, 40)
+    a2 = np.where(np.arange(40) % 2 == 0, a1, rng.uniform(0.05, np.pi - 0.05, 40))
+    a1[:2] = a2[:2] = 1.1
+    theta, reach, margin, _ = evaluate_small(
+        a1, R[None], alpha2=a2, mode="paper", spread="std", range_measure="linear",
+        compiled=True,
+    )  # fmt: skip
+    ik = solve_ik(a1[:, None], R[None], alpha2=a2[:, None])
+    assert not ik.reachable.all() and ik.reachable.any()
+    assert np.array_equal(theta, ik.theta)
+    assert np.array_equal(reach, ik.reachable)
+    assert np.array_equal(margin, ik.singularity_margin)

@@ -26,9 +26,13 @@ The loop (the functions marked ``@_formula``) is written once and run two ways:
 
 ``cos(alpha)`` and ``sin(alpha)`` and the rotations in the mechanism frame are computed by
 NumPy in the wrapper, as ``solve_ik`` computes them, so every path starts from the same bits;
-``atan2``/``hypot``/``sqrt`` are the C library's in the loop. Tests compare both ways of the
-loop with the NumPy path (to ``SMALL_N_TOL``; in practice bit for bit) on random designs and
-poses, unreachable and near-singular ones included.
+``hypot``/``sqrt`` are the C library's in the compiled loop (as NumPy's; plain Python's
+``math.hypot`` is Python's own, an ulp apart at times), and the loop stops before
+the atan2: NumPy's vectorised atan2 of all the designs' arguments at once (the closed form's
+bits, about 6x faster than the C library's, which was most of a sweep's time) sits between
+:func:`ik_kernel` and :func:`evaluate_kernel`. Tests compare both ways of the loop with the
+NumPy path (to ``SMALL_N_TOL``; in practice bit for bit) on random designs and poses,
+unreachable and near-singular ones included.
 
 Used for pose sets of at most :data:`SMALL_N_POSES` poses by ``evaluate_design``,
 ``sweep_alpha`` (and so the fragility window) and ``evaluate_designs``.
@@ -40,6 +44,7 @@ Thread safety: the loop and :func:`evaluate_small` are pure functions of their a
 
 from __future__ import annotations
 
+import functools
 import math
 import threading
 import types
@@ -85,25 +90,6 @@ def _formula(f: types.FunctionType) -> types.FunctionType:
 def _closed(t):
     """atan2 returns [-pi, pi]; the contract's interval is (-pi, pi] (``ik._closed_interval``)."""
     return math.pi if t <= -math.pi else t
-
-
-@_formula
-def _ik_design(c1, s1, c2, s2, R_S, r, theta, margin, reach, d, Y, X, W):
-    """Both IK branches of the rotations ``R_S[r] (N, 3, 3)`` (in S): ``ik._ik_closed_form``
-    per scalar (``ik._ik_arguments``, then the three atan2), for link angles with
-    cosines/sines ``c1, s1`` (axes 1-2) and ``c2, s2`` (axes 2-3); ``Y, X, W`` scratch.
-
-    Writes ``theta[d] (N, 2, 3)``, ``margin[d] (N, 2)`` and ``reach[d] (N,)``.
-    """
-    n = R_S.shape[1]
-    _ik_arguments(c1, s1, c2, s2, R_S[r], 0, n, Y, X, reach[d], W)
-    for i in range(n):
-        for b in range(2):
-            theta[d, i, b, 0] = _closed(math.atan2(Y[i, b, 0], X[i, b, 0]))
-            t2 = _closed(math.atan2(Y[i, b, 1], X[i, b, 1]))
-            theta[d, i, b, 1] = t2
-            theta[d, i, b, 2] = _closed(math.atan2(Y[i, b, 2], X[i, b, 2]))
-            margin[d, i, b] = abs(abs(t2) - _HALF_PI)
 
 
 @_formula
@@ -217,19 +203,33 @@ def _cell_candidates(theta, d, rows, ok):
 
 
 @_formula
-def evaluate_kernel(c1, s1, c2, s2, R_S, consistent, circular, spread, tie_tol):
-    """IK and best combination of ``B`` designs (``c1, s1, c2, s2 (B,)`` cos/sin of alpha1
-    and alpha2) on rotations
-    ``R_S (M, N, 3, 3)`` in the mechanism frame (``M`` is 1, shared, or ``B``).
+def ik_kernel(c1, s1, c2, s2, R_S):
+    """The IK of ``B`` designs (``c1, s1, c2, s2 (B,)`` cos/sin of alpha1 and alpha2) on
+    rotations ``R_S (M, N, 3, 3)`` in the mechanism frame (``M`` is 1, shared, or ``B``), up
+    to the atan2: ``ik._ik_arguments`` of each design, ``(Y, X (B, N, 2, 3), reachable (B, N))``
+    with the joint angles ``atan2(Y, X)``."""
+    nb = c1.shape[0]
+    n = R_S.shape[1]
+    Y = np.empty((nb, n, 2, 3))
+    X = np.empty((nb, n, 2, 3))
+    reach = np.empty((nb, n), np.bool_)
+    W = np.empty((8, n, 2))  # scratch of _ik_arguments
+    for d in range(nb):
+        r = 0 if R_S.shape[0] == 1 else d
+        _ik_arguments(c1[d], s1[d], c2[d], s2[d], R_S[r], 0, n, Y[d], X[d], reach[d], W)
+    return Y, X, reach
+
+
+@_formula
+def evaluate_kernel(theta, reach, consistent, circular, spread, tie_tol):
+    """The best combination of ``B`` designs from their IK: ``theta (B, N, 2, 3)`` the atan2
+    of :func:`ik_kernel`'s arguments (put into (-pi, pi] here, in place) and ``reach (B, N)``.
 
     Returns ``theta (B, N, 2, 3)``, ``reachable (B, N)``, ``margin (B, N, 2)``,
     ``feasible (B,)``, ``branches (B, N)``, ``ar_spread (B, 2)``, ``intervals (B, 3, 2)``,
     ``ranges (B, 3)``; where a design is infeasible its values are 0 and its branches -1.
     """
-    nb = c1.shape[0]
-    n = R_S.shape[1]
-    theta = np.empty((nb, n, 2, 3))
-    reach = np.empty((nb, n), np.bool_)
+    nb, n = reach.shape
     margin = np.empty((nb, n, 2))
     feasible = np.empty(nb, np.bool_)
     branches = np.full((nb, n), -1, np.int64)
@@ -248,15 +248,16 @@ def evaluate_kernel(c1, s1, c2, s2, R_S, consistent, circular, spread, tie_tol):
     lo = np.empty(3)
     width = np.empty(3)
     buf = np.empty(n)
-    Y, X, W = np.empty((n, 2, 3)), np.empty((n, 2, 3)), np.empty((8, n, 2))  # IK scratch
     plo = np.empty((n + 1, 3))
     phi = np.empty((n + 1, 3))
     for d in range(nb):
-        r = 0 if R_S.shape[0] == 1 else d
-        _ik_design(c1[d], s1[d], c2[d], s2[d], R_S, r, theta, margin, reach, d, Y, X, W)
         all_reach = True
         for i in range(n):
             all_reach = all_reach and reach[d, i]
+            for b in range(2):
+                for j in range(3):
+                    theta[d, i, b, j] = _closed(theta[d, i, b, j])
+                margin[d, i, b] = abs(abs(theta[d, i, b, 1]) - _HALF_PI)
         feasible[d] = False
         if not all_reach:
             continue
@@ -292,16 +293,27 @@ def evaluate_kernel(c1, s1, c2, s2, R_S, consistent, circular, spread, tie_tol):
     return theta, reach, margin, feasible, branches, ar_spread, intervals, ranges
 
 
+def _run(
+    loop: dict[str, Any], c1: Array, s1: Array, c2: Array, s2: Array, R_S: Array, *options: Any
+) -> tuple[Array, ...]:
+    """:func:`ik_kernel`, NumPy's vectorised atan2 of its arguments (the closed form's bits,
+    about 6x the C library's speed), then :func:`evaluate_kernel`, from ``loop`` (compiled or
+    plain functions by name)."""
+    Y, X, reach = loop["ik_kernel"](c1, s1, c2, s2, R_S)
+    return loop["evaluate_kernel"](np.arctan2(Y, X, out=Y), reach, *options)
+
+
 def kernel(compiled: bool | None = None) -> Callable[..., tuple[Array, ...]]:
-    """The loop's entry point :func:`evaluate_kernel`: compiled (``True``; loaded on first
-    use), plain Python (``False``), or whichever is loaded now (``None``)."""
+    """The loop's entry point ``(c1, s1, c2, s2, R_S, consistent, circular, spread,
+    tie_tol) -> evaluate_kernel's outputs``: compiled (``True``; loaded on first use), plain
+    Python (``False``), or whichever is loaded now (``None``)."""
     if compiled is None:
         compiled = bool(_compiled)
     if not compiled:
-        return evaluate_kernel
+        return functools.partial(_run, _FORMULAS)
     if not _compiled:
         warm_small_n()
-    return _compiled["evaluate_kernel"]
+    return functools.partial(_run, _compiled)
 
 
 def evaluate_small(
@@ -406,7 +418,5 @@ def warm_small_n() -> None:
             return
         scope = _compile()
         one = np.ones(1)
-        scope["evaluate_kernel"](
-            one, one, one, one, np.eye(3)[None, None], False, False, 0, AR_OP_TIE_TOL
-        )
+        _run(scope, one, one, one, one, np.eye(3)[None, None], False, False, 0, AR_OP_TIE_TOL)
         _compiled.update(scope)
