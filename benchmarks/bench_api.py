@@ -119,8 +119,11 @@ def rss_mb(pid: int) -> float:
 
 
 def start_server(cache_dir: str) -> tuple[subprocess.Popen, str]:
+    """``yanarm serve`` on a free port, without a state file (a running server of the user
+    keeps the default one), and its URL."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "app.cli.main", "serve", "--port", "0", "--cache-dir", cache_dir],
+        [sys.executable, "-m", "app.cli.main", "serve", "--port", "0", "--cache-dir", cache_dir]
+        + ["--state", "none"],
         stdout=subprocess.PIPE,
         text=True,
     )
