@@ -56,8 +56,20 @@ MIN_SIZE_PX, MAX_SIZE_PX = 64, 4096
 PAGE_TIMEOUT_S = 60.0
 #: How long to wait for the picture to settle before taking the last shot (seconds).
 SETTLE_TIMEOUT_S = 30.0
-#: Animation frames between the shots compared while settling.
+#: Animation frames between the shots compared while settling (fewer was tried: the
+#: picture can still change a few frames after the readout is complete, see the README).
 SETTLE_FRAMES = 5
+#: How often the page checks whether it shows a design (milliseconds): an in-page interval,
+#: not a round trip per check (a busy renderer answers a round trip in seconds).
+SHOWN_POLL_MS = 50
+#: True in the page once the readout shows the AR_op text ``exp`` and no row is computing.
+_SHOWN_JS = """([exp, pending]) => {
+  const cell = [...document.querySelectorAll('td')].find(c => c.textContent.trim() === 'AR_op');
+  if (!cell || !cell.nextElementSibling) return false;
+  if (cell.nextElementSibling.textContent.trim() !== exp) return false;
+  const text = cell.closest('table').innerText;
+  return !pending.some(p => text.includes(p));
+}"""
 #: A pixel differs when any channel differs by more than this (0-255): above the dithering of
 #: the software rasteriser, below any real change of colour.
 PIXEL_TOLERANCE = 24
@@ -247,8 +259,10 @@ class SnapshotJob:
 
 @dataclass
 class SnapshotRun:
-    """What a run wrote and where its time went (seconds per step: ``server``, ``browser``,
-    ``first_render``, ``settle``, then ``design`` per later picture).
+    """What a run wrote and where its time went (seconds per step: ``server``, ``browser``
+    (in parallel), ``first_render`` = ``page`` (load the viewer until its readout is on it) +
+    ``shown`` (until it shows the design, JL and coverage computed), ``settle`` (until the
+    picture stops changing), then ``design``, the sum over the later pictures).
 
     Attributes:
         written: the PNG files, in job order.
@@ -332,6 +346,27 @@ def wait_until_computed(page: Page, timeout_s: float = UPDATE_TIMEOUT_S) -> None
     raise RuntimeError(f"the page was still computing JL or coverage after {timeout_s:g} s")
 
 
+def wait_until_shown(page: Page, expected: str, timeout_s: float = UPDATE_TIMEOUT_S) -> None:
+    """Block until the readout shows the AR_op text ``expected`` and nothing is still being
+    computed (:func:`wait_for_readout` and :func:`wait_until_computed` in one in-page wait,
+    checked every :data:`SHOWN_POLL_MS`), or raise ``RuntimeError``."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    from .viewer.readout import COVERAGE_PENDING, JL_PENDING
+
+    try:
+        page.wait_for_function(
+            _SHOWN_JS,
+            arg=[expected, sorted({JL_PENDING, COVERAGE_PENDING})],
+            polling=SHOWN_POLL_MS,
+            timeout=timeout_s * 1000,
+        )
+    except PlaywrightTimeout:
+        raise RuntimeError(
+            f"the page did not show AR_op {expected}, computed, within {timeout_s:g} s"
+        ) from None
+
+
 def frame_first_view(server: Any) -> None:
     """Put every page of ``server`` (a running :class:`~app.web.BackgroundServer`) at the
     explorer's first view, fitted to the window as it is now: the page fits its first camera
@@ -394,8 +429,8 @@ def render_snapshots(
                 put_design(server.url, job.design)
                 if k == 0:
                     open_viewer(page, server.url)
-                wait_for_readout(page, expected)
-                wait_until_computed(page)
+                    run.timings["page"] = time.perf_counter() - t0
+                wait_until_shown(page, expected)
                 if k == 0:
                     frame_first_view(server)
                 t1 = time.perf_counter()
@@ -403,6 +438,7 @@ def render_snapshots(
                 t2 = time.perf_counter()
                 if k == 0:
                     run.timings["first_render"] = t1 - t0
+                    run.timings["shown"] = t1 - t0 - run.timings["page"]
                     run.timings["settle"] = t2 - t1
                     run.clip = scene_clip(page)  # the panel has its place once settled
                 else:

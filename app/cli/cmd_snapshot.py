@@ -139,7 +139,8 @@ def run(args: argparse.Namespace) -> int:
     later = f", {t['design'] / (len(jobs) - 1):.2f} s per later design" if len(jobs) > 1 else ""
     print(
         f"{t['total']:.1f} s: server {t['server']:.1f} s, browser {t['browser']:.1f} s (in "
-        f"parallel), first render {t['first_render']:.1f} s, settle {t['settle']:.1f} s{later}"
+        f"parallel), first render {t['first_render']:.1f} s (page {t['page']:.1f} s, design "
+        f"shown {t['shown']:.1f} s), settle {t['settle']:.1f} s{later}"
     )
     if refs is None:
         return 0
