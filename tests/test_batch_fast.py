@@ -289,3 +289,29 @@ def test_bad_designs_get_the_models_errors() -> None:
         got = errors_of(lambda d=designs: EvaluateRequest.model_validate({"designs": d}))
         expected = errors_of(lambda d=designs: PLAIN_REQUEST.validate_python({"designs": d}))
         assert got == expected != []
+
+
+def test_ik_and_fk_json_converted_whole_equal_pose_by_pose() -> None:
+    from yanarm_core import forward_kinematics, solve_ik
+    from yanarm_core.report.design import fk_to_json, ik_to_json
+
+    rng = np.random.default_rng(12)
+    fk = forward_kinematics(1.1, rng.uniform(-3.2, 3.2, (300, 3)))
+    R = fk.rotation_j
+    ik = solve_ik(0.5, R)  # links of 0.5 rad: some poses out of reach
+    assert not ik.reachable.all() and ik.reachable.any()
+    got = ik_to_json(ik)
+    for i, entry in enumerate(got):  # the per-pose conversion, as written before
+        assert entry == {
+            "reachable": bool(ik.reachable[i]),
+            "branches_deg": np.degrees(ik.theta[i]).tolist(),
+            "singularity_margin_deg": np.degrees(ik.singularity_margin[i]).tolist(),
+        }
+        assert [bits(v) for row in entry["branches_deg"] for v in row] == [
+            bits(math.degrees(v)) for v in ik.theta[i].ravel()
+        ]
+        assert type(entry["reachable"]) is bool
+    one = solve_ik(0.5, R[5])  # a single pose: one entry
+    assert ik_to_json(one) == [got[5]]
+    for i, entry in enumerate(fk_to_json(fk)):
+        assert entry == {"rotation": fk.rotation_j[i].tolist(), "elbow_m": fk.elbow_j[i].tolist()}

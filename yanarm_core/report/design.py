@@ -39,24 +39,21 @@ def best_to_json(best: BestCombination | None) -> dict[str, Any] | None:
 
 def ik_to_json(ik: IKResult) -> list[dict[str, Any]]:
     """One object per pose: reachable, both branches (deg), singularity margins (deg)."""
-    theta = np.asarray(ik.theta).reshape(-1, 2, 3)
-    reach = np.asarray(ik.reachable).reshape(-1)
-    margin = np.asarray(ik.singularity_margin).reshape(-1, 2)
+    # Converted whole (np.degrees of the array is that of each pose's rows), then split.
+    theta = _deg(np.asarray(ik.theta).reshape(-1, 2, 3))
+    reach = np.asarray(ik.reachable, dtype=bool).reshape(-1).tolist()
+    margin = _deg(np.asarray(ik.singularity_margin).reshape(-1, 2))
     return [
-        {
-            "reachable": bool(reach[i]),
-            "branches_deg": _deg(theta[i]),
-            "singularity_margin_deg": _deg(margin[i]),
-        }
-        for i in range(theta.shape[0])
+        {"reachable": r, "branches_deg": t, "singularity_margin_deg": m}
+        for r, t, m in zip(reach, theta, margin, strict=True)
     ]
 
 
 def fk_to_json(fk: FKResult) -> list[dict[str, Any]]:
     """One object per joint vector: the rotation in J and the elbow position (m)."""
-    R = np.asarray(fk.rotation_j).reshape(-1, 3, 3)
-    p = np.asarray(fk.elbow_j).reshape(-1, 3)
-    return [{"rotation": R[i].tolist(), "elbow_m": p[i].tolist()} for i in range(R.shape[0])]
+    R = np.asarray(fk.rotation_j).reshape(-1, 3, 3).tolist()
+    p = np.asarray(fk.elbow_j).reshape(-1, 3).tolist()
+    return [{"rotation": r, "elbow_m": e} for r, e in zip(R, p, strict=True)]
 
 
 def link_angles_to_json(alpha: float, alpha2: float | None = None) -> dict[str, Any]:
