@@ -7,9 +7,11 @@ session's web server (``tests/conftest.py``), all closed after the test.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 from collections.abc import Callable, Iterator
+from pathlib import Path
 
 import httpx
 import numpy as np
@@ -43,6 +45,35 @@ def new_test_context(browser) -> object:
     return context
 
 
+def chromium_at_normal_priority() -> None:
+    """Put this session's chromium threads back at nice 0 where chromium raised them.
+
+    Run as root, chromium raises its display threads to nice -8, the GPU process's main
+    thread among them, which runs the software WebGL of every page: the pages' frames then
+    take the CPU from the server and the test that wait for them. An unprivileged user's
+    chromium runs at 0; so does this one's, after each page opens (threads of new processes).
+    """
+    if not Path("/proc/self/task").is_dir():  # Linux only; elsewhere nothing to do
+        return
+    parents: dict[int, tuple[int, str]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        with contextlib.suppress(OSError):
+            pid, rest = stat.read_text().split(" (", 1)
+            name, fields = rest.rsplit(") ", 1)
+            parents[int(pid)] = (int(fields.split()[1]), name)
+    ours, found = set(), {os.getpid()}  # this process's descendants, a generation a step
+    while found:
+        ours |= found
+        found = {pid for pid, (ppid, _) in parents.items() if ppid in found} - ours
+    for pid in ours:
+        if "chrom" not in parents.get(pid, (0, ""))[1]:
+            continue
+        for task in Path(f"/proc/{pid}/task").glob("[0-9]*"):
+            with contextlib.suppress(OSError):
+                if os.getpriority(os.PRIO_PROCESS, int(task.name)) < 0:
+                    os.setpriority(os.PRIO_PROCESS, int(task.name), 0)
+
+
 @pytest.fixture(scope="session")
 def browser() -> Iterator[object]:
     """One headless chromium for the session (skip or fail without it, see module doc)."""
@@ -55,8 +86,50 @@ def browser() -> Iterator[object]:
 
     with sync_playwright() as playwright:
         chromium = launch_chromium(playwright)
+        chromium_at_normal_priority()
         yield chromium
         chromium.close()
+
+
+class _ModulePage:
+    """One page of a module, with the DevTools session that freezes and thaws it."""
+
+    def __init__(self, browser, url: str) -> None:
+        self.context = new_test_context(browser)
+        self.page = self.context.new_page()
+        self.devtools = self.context.new_cdp_session(self.page)
+        self.frozen = False
+        open_viewer(self.page, url)
+        chromium_at_normal_priority()
+
+    def set_frozen(self, frozen: bool) -> None:
+        """Freeze (no script, no frames) or thaw the page (Chrome's page lifecycle).
+
+        A viser page draws frames continuously, a core's worth of software WebGL, whether or
+        not a test looks at it; a frozen page draws none, keeps its websocket and, thawed,
+        handles what arrived meanwhile like a tab brought back to the front.
+        """
+        if frozen != self.frozen:
+            state = "frozen" if frozen else "active"
+            self.devtools.send("Page.setWebLifecycleState", {"state": state})
+            self.frozen = frozen
+
+
+#: The open module pages (of the module running now), frozen while no test uses them.
+_OPEN_PAGES: list[_ModulePage] = []
+
+
+def freeze_module_pages() -> None:
+    """Freeze every open module page (each thaws when a test asks for it)."""
+    for module_page in _OPEN_PAGES:
+        module_page.set_frozen(True)
+
+
+@pytest.fixture(autouse=True)
+def _module_pages_frozen_until_used() -> None:
+    """Before each test: the module's pages stop drawing until the test takes one
+    (``viewer_pages(name)``, ``viewer``), so a test of something else runs at full speed."""
+    freeze_module_pages()
 
 
 @pytest.fixture(scope="module")
@@ -67,21 +140,22 @@ def viewer_pages(browser, web_server: BackgroundServer) -> Iterator[Callable[[st
     shaders and uploading the body before its first frame, so a module's tests share them,
     while what one module leaves on its page (a tab, a scroll position, the camera) cannot
     reach the next. Each page has its own browser context (no shared storage), like
-    separate users.
+    separate users. A page is frozen between tests and thawed when a test asks for it.
     """
-    pages: dict[str, tuple[object, object]] = {}
+    pages: dict[str, _ModulePage] = {}
 
     def get(name: str) -> object:
         if name not in pages:
-            context = new_test_context(browser)
-            page = context.new_page()
-            open_viewer(page, web_server.url)
-            pages[name] = (context, page)
-        return pages[name][1]
+            freeze_module_pages()  # the other pages do not draw while this one loads
+            pages[name] = _ModulePage(browser, web_server.url)
+            _OPEN_PAGES.append(pages[name])
+        pages[name].set_frozen(False)
+        return pages[name].page
 
     yield get
-    for context, _ in pages.values():
-        context.close()
+    for module_page in pages.values():
+        _OPEN_PAGES.remove(module_page)
+        module_page.context.close()
 
 
 def _showing_default_design(page, api: httpx.Client) -> object:
@@ -127,8 +201,13 @@ def second_viewer(
 
     Closed after the test: every open page keeps drawing, which slows the others down.
     """
+    frozen = [m for m in _OPEN_PAGES if not m.frozen]
+    freeze_module_pages()  # the first page does not draw while this one compiles and loads
     context = new_test_context(browser)
     page = context.new_page()
     open_viewer(page, web_server.url)
+    chromium_at_normal_priority()
+    for module_page in frozen:
+        module_page.set_frozen(False)
     yield _showing_default_design(page, api)
     context.close()

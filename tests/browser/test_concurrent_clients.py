@@ -12,6 +12,7 @@ import threading
 import time
 
 import httpx
+import pytest
 
 from app.snapshot import readout_ar_op
 from yanarm_core.body.clearance import clearance_field
@@ -59,10 +60,17 @@ def _expected_mount(sdf_cache_dir) -> dict:
     return _as_json(mount_report(spec, result, body))
 
 
+@pytest.fixture
+def core_answers(sdf_cache_dir) -> tuple[dict[float, dict], dict]:
+    """The core's own evaluations and mount search, computed before the page opens (a page
+    draws a core's worth of software WebGL, which these do not need)."""
+    return _expected_evaluations(sdf_cache_dir), _expected_mount(sdf_cache_dir)
+
+
 def test_clients_in_parallel_get_right_answers_and_the_last_put_wins(
-    viewer, web_server, sdf_cache_dir
+    core_answers, viewer, web_server
 ):
-    final = run_clients(web_server, sdf_cache_dir)
+    final = run_clients(web_server, *core_answers)
     # The page follows the last PUT: its readout shows the final design's AR_op.
     best = httpx.post(
         web_server.url + "api/evaluate", json={"alpha_deg": final["alpha_deg"]}, timeout=60
@@ -74,11 +82,10 @@ def test_clients_in_parallel_get_right_answers_and_the_last_put_wins(
     assert readout_ar_op(viewer) == expected
 
 
-def run_clients(web_server, sdf_cache_dir) -> dict:
-    """The client threads against ``web_server``; asserts every answer, returns the final
-    shared design (equal to the last PUT's answer)."""
-    evaluations = _expected_evaluations(sdf_cache_dir)
-    mount = _expected_mount(sdf_cache_dir)
+def run_clients(web_server, evaluations: dict[float, dict], mount: dict) -> dict:
+    """The client threads against ``web_server``; asserts every answer (``evaluations`` by
+    alpha and ``mount``: the core's), returns the final shared design (equal to the last
+    PUT's answer)."""
     stop = time.monotonic() + DURATION_S
     problems: list[str] = []
     counts: dict[str, int] = {}
