@@ -487,6 +487,18 @@ def wall(cmd: list[str], env: dict[str, str] | None = None, repeat: int = 5) -> 
     return statistics.median(times)
 
 
+def interleaved_walls(cmds: list[list[str]], repeat: int) -> list[float]:
+    """Median wall time of each command, the commands run in turn ``repeat`` times, so that
+    a change of the machine's load falls on all of them alike."""
+    times: list[list[float]] = [[] for _ in cmds]
+    for _ in range(repeat):
+        for k, cmd in enumerate(cmds):
+            t0 = time.perf_counter()
+            subprocess.run(cmd, check=True, capture_output=True)
+            times[k].append(time.perf_counter() - t0)
+    return [statistics.median(t) for t in times]
+
+
 def cli_rows() -> list[tuple[str, ...]]:
     from yanarm_core.body.clearance_numpy import save_body_record
     from yanarm_core.body.model import default_body
@@ -496,9 +508,14 @@ def cli_rows() -> list[tuple[str, ...]]:
     # The one-shot JL reads the body's record and grid from the cache; make sure both exist.
     save_body_record(default_body(), None, default_cache_dir())
     clearance_field(default_body())
-    floor = wall([py, "-c", "import numpy"])
-    t_no_jl = wall([py, "-m", "app", "evaluate", "--no-clearance", "--json"])
-    t_jl = wall([py, "-m", "app", "evaluate", "--json"])
+    floor, t_no_jl, t_jl = interleaved_walls(
+        [
+            [py, "-c", "import numpy"],
+            [py, "-m", "app", "evaluate", "--no-clearance", "--json"],
+            [py, "-m", "app", "evaluate", "--json"],
+        ],
+        repeat=11,
+    )
     # Baseline: the same command without the body's record, i.e. the compiled path in a
     # one-shot process (trimesh loads the mesh, numba loads the kernels from its cache).
     times = []
