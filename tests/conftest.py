@@ -13,9 +13,21 @@ from pathlib import Path
 import httpx
 import pytest
 
-from app.settings import Settings
-from app.web import BackgroundServer
-from yanarm_core.design.spec import default_design, design_spec_to_json
+from yanarm_core.design import small_n
+from yanarm_core.kinematics import ik
+
+#: mutmut sets this in every test process of a mutation run (docs/TESTING.md).
+UNDER_MUTATION = bool(os.environ.get("MUTANT_UNDER_TEST"))
+if UNDER_MUTATION:
+    # mutmut puts a Python trampoline in front of every function of a mutated module, which
+    # numba cannot compile: a mutation run keeps the NumPy and plain-Python paths, which the
+    # ordinary runs check the compiled twins against. Done before app is imported: the server
+    # warms its kernels at start.
+    ik.warm_ik = small_n.warm_small_n = lambda: None
+
+from app.settings import Settings  # noqa: E402
+from app.web import BackgroundServer  # noqa: E402
+from yanarm_core.design.spec import default_design, design_spec_to_json  # noqa: E402
 
 #: Seconds an API call may take in the tests before httpx gives up (a cold SDF build or a
 #: large request on a busy 2-core machine; no test asserts on time).

@@ -78,6 +78,10 @@ def _edge_batch(a1, a2, n, rng):
 def compiled_ik():
     from yanarm_core.kinematics import ik
 
+    from .conftest import UNDER_MUTATION
+
+    if UNDER_MUTATION:
+        pytest.skip("a mutation run cannot compile its mutated functions (tests/conftest.py)")
     ik.warm_ik()
     return ik
 

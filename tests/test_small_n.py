@@ -221,6 +221,10 @@ def test_a_sweep_on_two_threads_equals_one_thread_and_each_design(mode, monkeypa
     from yanarm_core.design import sweep
     from yanarm_core.design.small_n import warm_small_n
 
+    from .conftest import UNDER_MUTATION
+
+    if UNDER_MUTATION:
+        pytest.skip("a mutation run cannot compile its mutated functions (tests/conftest.py)")
     warm_small_n()
     R = near_singular_rotations(1.2, 5)
     alphas = np.linspace(0.05, np.pi - 0.05, 1001)
