@@ -6,10 +6,10 @@ Prints Markdown tables of medians. Baselines, same run, same inputs:
 - JL of one design: the NumPy reference of the same steps (``swept_points_j``,
   ``scipy.ndimage.map_coordinates``, the NumPy refinement ``clearance._refine`` and a NumPy
   closest point over every face), and trimesh's exact ``signed_distance`` of the same points;
-- the mount map: the same search on one thread, and the NumPy sampled minimum of the same
+- the mount map: the same search on two threads, and the NumPy sampled minimum of the same
   mounts (``swept_points_j`` + lookup);
-- the alpha sweep: the same compiled loop on one thread, and ``evaluate_design`` per alpha;
-- batched IK: the same compiled path on one thread, the NumPy buffers (before ``warm_ik``),
+- the alpha sweep: the same compiled loop on two threads, and ``evaluate_design`` per alpha;
+- batched IK: the same compiled path on two threads, the NumPy buffers (before ``warm_ik``),
   the closed form without buffers, one call per pose; and its stages alone (the compiled loop,
   the C library's hypot in it, NumPy's atan2);
 - the AR_op search: enumeration of every combination (``search="enumerate"``);
@@ -106,17 +106,17 @@ def core_rows() -> list[tuple[str, ...]]:
     )
     alphas = alpha_grid(math.radians(1), math.radians(179), math.radians(0.1))
     t_sweep = median_seconds(lambda: sweep_alpha(poses, alphas), repeat=31)
-    with patched(sweep, "SWEEP_THREADED_DESIGNS", len(alphas) + 1):
-        t_sweep_1 = median_seconds(lambda: sweep_alpha(poses, alphas), repeat=31)
+    with patched(sweep, "SWEEP_THREADED_DESIGNS", 256):
+        t_sweep_2 = median_seconds(lambda: sweep_alpha(poses, alphas), repeat=31)
     t_loop = median_seconds(lambda: [evaluate_design(a, poses) for a in alphas[::20]], repeat=3)
     t_loop *= len(alphas) / len(alphas[::20])
     rows.append(
         (
-            f"alpha sweep 1..179 step 0.1 ({len(alphas)} alphas, 4 poses), compiled loop, 2 threads",
+            f"alpha sweep 1..179 step 0.1 ({len(alphas)} alphas, 4 poses), compiled loop",
             ms(t_sweep),
             "<= 2.5 ms",
             verdict(t_sweep, 2.5e-3),
-            f"the same loop on one thread {ms(t_sweep_1)} ({t_sweep_1 / t_sweep:.2f}x the time); "
+            f"the same loop on two threads {ms(t_sweep_2)} ({t_sweep_2 / t_sweep:.2f}x the time); "
             f"loop of evaluate_design {t_loop / t_sweep:.0f}x slower",
         )
     )
@@ -142,8 +142,8 @@ def ik_rows() -> list[tuple[str, ...]]:
     n = 1_000_000
     R = forward_kinematics(ALPHA, rng.uniform(-np.pi, np.pi, (n, 3))).rotation_j
     t_ik = median_seconds(lambda: solve_ik(ALPHA, R, validate=False), repeat=9)
-    with patched(ik, "IK_THREADED_POSES", n + 1):
-        t_ik_1 = median_seconds(lambda: solve_ik(ALPHA, R, validate=False), repeat=9)
+    with patched(ik, "IK_THREADED_POSES", 65536):
+        t_ik_2 = median_seconds(lambda: solve_ik(ALPHA, R, validate=False), repeat=9)
     loaded = dict(ik._compiled)
     ik._compiled.clear()  # the NumPy buffers: what solve_ik does before warm_ik
     try:
@@ -171,11 +171,11 @@ def ik_rows() -> list[tuple[str, ...]]:
     t_args, t_atan, t_hypot = t_args * scale, t_atan * scale, t_hypot * scale * 4 / 6
     return [
         (
-            "batched IK, 1 M poses, compiled path (warm_ik), 2 threads",
+            "batched IK, 1 M poses, compiled path (warm_ik)",
             f"{1 / t_ik:.2f} M poses/s",
             ">= 5 M poses/s",
             verdict(1e6 / t_ik, 5e6, larger_is_better=True),
-            f"one thread {1 / t_ik_1:.2f} M/s; the NumPy buffers (before warm_ik) "
+            f"two threads {1 / t_ik_2:.2f} M/s; the NumPy buffers (before warm_ik) "
             f"{1 / t_buf:.2f} M/s ({t_buf / t_ik:.2f}x the time); the closed form without "
             f"buffers {1 / t_plain:.2f} M/s; a NumPy call per pose {t_one * 1e6 / t_ik:.0f}x",
         ),
@@ -313,8 +313,8 @@ def jl_rows() -> list[tuple[str, ...]]:
     t_mount = median_seconds(
         lambda: optimise_mount(ALPHA, poses, beta1_grid=g, beta2_grid=g, field=field), repeat=5
     )
-    with patched(mount, "THREADED_MOUNTS", g.size * g.size + 1):
-        t_mount_1 = median_seconds(
+    with patched(mount, "THREADED_MOUNTS", 64):
+        t_mount_2 = median_seconds(
             lambda: optimise_mount(ALPHA, poses, beta1_grid=g, beta2_grid=g, field=field),
             repeat=5,
         )
@@ -334,11 +334,11 @@ def jl_rows() -> list[tuple[str, ...]]:
     t_np_sub = median_seconds(numpy_minima, repeat=3) * len(ok) / len(sub)
     rows.append(
         (
-            f"mount grid {len(g)} x {len(g)} with JL ({len(ok)} feasible mounts), 2 threads",
+            f"mount grid {len(g)} x {len(g)} with JL ({len(ok)} feasible mounts)",
             f"{t_mount:.3g} s",
             "<= 0.5 s",
             verdict(t_mount, 0.5),
-            f"one thread {t_mount_1:.3g} s ({t_mount_1 / t_mount:.2f}x the time); the NumPy "
+            f"two threads {t_mount_2:.3g} s ({t_mount_2 / t_mount:.2f}x the time); the NumPy "
             f"sampled minima alone of the same mounts {t_np_sub:.3g} s "
             f"({t_np_sub / t_mount:.1f}x the whole search)",
         )

@@ -101,7 +101,8 @@ def test_compiled_path_equals_the_closed_form_bit_for_bit(compiled_ik, a1_deg, a
     assert np.array_equal(got.singularity_margin, np.abs(np.abs(want[..., 1]) - np.pi / 2))
 
 
-def test_compiled_path_on_two_threads_and_on_axis_1(compiled_ik):
+def test_compiled_path_on_two_threads_and_on_axis_1(compiled_ik, monkeypatch):
+    monkeypatch.setattr(compiled_ik, "IK_THREADED_POSES", 65536)  # off by default
     rng = np.random.default_rng(5)
     a = np.radians(72.0)
     R = _edge_batch(a, None, compiled_ik.IK_THREADED_POSES + 4097, rng).reshape(-1, 1, 3, 3)
@@ -119,9 +120,10 @@ def test_compiled_path_on_two_threads_and_on_axis_1(compiled_ik):
     assert np.all(on_axis.theta[..., 0] == 0.0)
 
 
-def test_compiled_path_is_safe_from_many_threads(compiled_ik):
+def test_compiled_path_is_safe_from_many_threads(compiled_ik, monkeypatch):
     import threading
 
+    monkeypatch.setattr(compiled_ik, "IK_THREADED_POSES", 65536)  # each call on two threads
     rng = np.random.default_rng(9)
     a = np.radians(95.0)
     R = _edge_batch(a, None, compiled_ik.IK_THREADED_POSES + 1, rng)

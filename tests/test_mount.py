@@ -207,7 +207,7 @@ def test_a_grid_on_two_threads_equals_one_thread_and_one_mount_at_a_time(
     monkeypatch.setattr(mount_mod, "THREADED_MOUNTS", 8)
     args = dict(alpha2=alpha2, beta1_grid=g1, beta2_grid=g2, field=field)
     two = optimise_mount(ALPHA, POSES, **args)
-    monkeypatch.setattr(mount_mod, "THREADED_MOUNTS", g1.size * g2.size + 1)
+    monkeypatch.setattr(mount_mod, "THREADED_MOUNTS", None)
     one = optimise_mount(ALPHA, POSES, **args)
     assert two.feasible.sum() >= 50
     np.testing.assert_array_equal(two.jl, one.jl)  # NaN where infeasible, in both

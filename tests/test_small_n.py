@@ -226,12 +226,13 @@ def test_a_sweep_on_two_threads_equals_one_thread_and_each_design(mode, monkeypa
     if UNDER_MUTATION:
         pytest.skip("a mutation run cannot compile its mutated functions (tests/conftest.py)")
     warm_small_n()
+    monkeypatch.setattr(sweep, "SWEEP_THREADED_DESIGNS", 256)  # off by default
     R = near_singular_rotations(1.2, 5)
     alphas = np.linspace(0.05, np.pi - 0.05, 1001)
     alphas2 = rng.uniform(0.05, np.pi - 0.05, alphas.size)  # unequal links too
     threaded = [sweep.sweep_alpha(R, alphas, mode=mode, beta1=0.3)]
     threaded.append(sweep.sweep_alpha(R, alphas, alpha2=alphas2, mode=mode, beta1=0.3))
-    monkeypatch.setattr(sweep, "SWEEP_THREADED_DESIGNS", alphas.size + 1)
+    monkeypatch.setattr(sweep, "SWEEP_THREADED_DESIGNS", None)
     single = [sweep.sweep_alpha(R, alphas, mode=mode, beta1=0.3)]
     single.append(sweep.sweep_alpha(R, alphas, alpha2=alphas2, mode=mode, beta1=0.3))
     for t, s in zip(threaded, single, strict=True):

@@ -42,8 +42,10 @@ MOUNT_SAMPLES = (16, 16, 6)
 #: Mounts per vectorised chunk (IK, AR_op and JL together); one progress call each.
 CHUNK = 512
 #: Feasible mounts of a chunk from which their sampled JL (the compiled
-#: ``kernels.mount_minima``, without the GIL) runs as two halves on two threads.
-THREADED_MOUNTS = 64
+#: ``kernels.mount_minima``, without the GIL) runs as two halves on two threads; None: one
+#: thread. As measured on this shared machine, a second thread ran slower than one (the scheduler gives
+#: a process about one core's share while other jobs run), so the default is one.
+THREADED_MOUNTS: int | None = None
 
 
 @dataclass(frozen=True)
@@ -219,7 +221,9 @@ def optimise_mount(
                 samples=samples,
             )
 
-        if ok.size >= THREADED_MOUNTS:  # each mount's minimum is its own: the same values
+        if (
+            THREADED_MOUNTS is not None and ok.size >= THREADED_MOUNTS
+        ):  # each mount's minimum is its own: the same values
             jl[ok] = np.concatenate(in_two_halves(sampled_jl, 0, ok.size))
         elif ok.size:
             jl[ok] = sampled_jl(0, ok.size)

@@ -33,8 +33,10 @@ MAX_SWEEP_SAMPLES = 100_000
 #: the progress granularity.
 SWEEP_CHUNK = 4096
 #: Designs of a chunk from which the compiled small-N loop runs it as two halves on two
-#: threads (the loop releases the GIL; the designs are independent, so the same result).
-SWEEP_THREADED_DESIGNS = 256
+#: threads (the loop releases the GIL; the designs are independent, so the same result);
+#: None: one thread. As measured on this shared machine, a second thread ran slower than one (the scheduler gives
+#: a process about one core's share while other jobs run), so the default is one.
+SWEEP_THREADED_DESIGNS: int | None = None
 #: Grid (deg) the feasible alpha ranges are searched on: the slider's and the curve's range.
 FEASIBLE_SEARCH_DEG = (1.0, 179.0, 1.0)
 #: Pose solves of the scan: a pose set larger than 10,000 / 179 poses is scanned on fewer
@@ -120,11 +122,11 @@ def sweep_alpha(
     def best(lo: int, hi: int) -> BestCombination:
         return evaluate_many_ik(a[lo:hi], R, beta1, beta2, alpha2=a2[lo:hi], **options)[3]
 
-    threaded = compiled_loaded() and len(R) <= SMALL_N_POSES
+    halves = SWEEP_THREADED_DESIGNS if compiled_loaded() and len(R) <= SMALL_N_POSES else None
     parts: list[BestCombination] = []
     for start in range(0, a.size, SWEEP_CHUNK):
         stop = min(start + SWEEP_CHUNK, a.size)
-        if threaded and stop - start >= SWEEP_THREADED_DESIGNS:
+        if halves is not None and stop - start >= halves:
             parts.extend(in_two_halves(best, start, stop))
         else:
             parts.append(best(start, stop))

@@ -35,8 +35,10 @@ _BRANCH_SIGN = np.array([1.0, -1.0])
 #: floats a pose) and the chunk's output stay in a core's L2 cache (2 MB here).
 IK_KERNEL_CHUNK = 8192
 #: Batches from this size on are split between two threads on the compiled path (each runs
-#: the compiled loop and NumPy's atan2, both without the GIL); below, one thread.
-IK_THREADED_POSES = 65536
+#: the compiled loop and NumPy's atan2, both without the GIL); None: always one thread. As
+#: measured on this shared machine, a second thread ran slower than one (the scheduler gives
+#: a process about one core's share while other jobs run), so the default is one.
+IK_THREADED_POSES: int | None = None
 _HALF_PI = math.pi / 2.0
 _compiled: dict[str, Any] = {}
 _compile_lock = threading.Lock()
@@ -566,7 +568,7 @@ def _ik_compiled(alpha1: float, alpha2: float, R: Array) -> tuple[Array, Array, 
     # NumPy's cos and sin, as the closed form takes them (not necessarily math's bits).
     c = tuple(float(f(x)) for x in (alpha1, alpha2) for f in (np.cos, np.sin))
     out = (np.empty((n, 2, 3)), np.empty(n, dtype=bool), np.empty((n, 2)))
-    if n < IK_THREADED_POSES:
+    if IK_THREADED_POSES is None or n < IK_THREADED_POSES:
         _ik_range(c, R, 0, n, out)
         return out
     half = (n // 2 + IK_KERNEL_CHUNK - 1) // IK_KERNEL_CHUNK * IK_KERNEL_CHUNK
