@@ -39,6 +39,7 @@ from fastapi.responses import Response
 from starlette.concurrency import run_in_threadpool
 
 from yanarm_core.body.clearance import ClearanceField, clearance_field
+from yanarm_core.body.inside_kernel import warm_inside
 from yanarm_core.body.kernels import warm_kernels
 from yanarm_core.body.model import BodyModel, body_from_path
 from yanarm_core.design.spec import DesignSpec, default_design, load_design_file
@@ -164,6 +165,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # The compiled JL kernels load from numba's disk cache (or compile) now, before anything
     # listens: the first slider event or request must not pay for it.
     warm_kernels()
+    warm_inside()  # the exact inside test of the sign near the surface, likewise
     store, history = (
         (None, None) if settings.state_file is None else open_state_store(settings.state_file, spec)
     )

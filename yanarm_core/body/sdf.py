@@ -18,7 +18,9 @@ Build (about 3 s for the default body, 96^3 nodes over a 0.5 m cube):
 
 Lookup: trilinear interpolation (the compiled :func:`~yanarm_core.body.kernels.trilinear`; the
 same weights as ``scipy.ndimage.map_coordinates`` order 1, kept in float64). Query points
-within one grid spacing of the surface take their sign from the exact inside test; points
+within one grid spacing of the surface take their sign from the exact inside test (the
+compiled :class:`~yanarm_core.body.inside_kernel.InsideTest`, embree's answer on every point
+tested, ``tests/test_inside_kernel.py``); points
 outside the grid cube fall back to the exact trimesh query, so every answer is correct
 (only slower) wherever the mechanism goes.
 
@@ -26,11 +28,16 @@ Threads (issue 12, item 1): one :class:`ClearanceField` is shared by the HTTP AP
 threads, the viewer's worker and the mount search. What they share, and why it is safe:
 
 - the grid values and the face corners and boxes: read-only NumPy arrays (immutable);
-- trimesh's r-tree (libspatialindex, which corrupts the heap under concurrent queries),
-  embree scene and caches: they belong to a private copy of the mesh that only the field
-  touches, always under its ``_trimesh_lock``; the few-point exact query (the JL point of
-  every design) needs no lock: a compiled kernel (``kernels.closest_point_on_triangles``,
-  no state of its own) searches the immutable faces and boxes, not the r-tree;
+- the exact inside test (every sign near the surface): a compiled kernel
+  (``inside_kernel.InsideTest``) over read-only face arrays and cell lists, without the GIL
+  and without a lock, thread-safe by design (it replaced trimesh's ``contains``, 1.3 ms a
+  call of mostly Python, serialised by the lock);
+- trimesh's r-tree (libspatialindex, which corrupts the heap under concurrent queries) and
+  caches: they belong to a private copy of the mesh that only the field touches, always
+  under its ``_trimesh_lock`` (only the exact query of many points off the grid uses it);
+  the few-point exact query (the JL point of every design) needs no lock: a compiled kernel
+  (``kernels.closest_point_on_triangles``, no state of its own) searches the immutable
+  faces and boxes, not the r-tree;
 - the compiled lookup and JL kernels (``yanarm_core.body.kernels``): pure functions of
   read-only arrays, with no shared mutable state;
 - the in-process field cache of :func:`clearance_field`: a dict under a module lock.
@@ -333,11 +340,14 @@ class ClearanceField:
         self.content_hash = grid.content_hash
         self._trimesh_lock = threading.Lock()
         self._query_mesh = mesh.copy()
-        # trimesh builds its face r-tree and embree scene lazily on first use; build them now
-        # so the first query is not slow.
+        # trimesh builds its face r-tree lazily on first use; build it now so the first query
+        # is not slow.
         with self._trimesh_lock:
-            _ = self._query_mesh.triangles_tree, self._query_mesh.ray
+            _ = self._query_mesh.triangles_tree
         self._triangles = _read_only(np.array(self._query_mesh.triangles, dtype=float))
+        from .inside_kernel import InsideTest
+
+        self._inside_test = InsideTest(self._triangles)  # read-only: no lock (module doc)
         # Read-only corners and face boxes for the compiled closest-point kernel.
         self._corners = tuple(
             _read_only(np.ascontiguousarray(self._triangles[:, i])) for i in range(3)
@@ -345,10 +355,11 @@ class ClearanceField:
         self._face_lo = _read_only(np.ascontiguousarray(self._triangles.min(axis=1)))
         self._face_hi = _read_only(np.ascontiguousarray(self._triangles.max(axis=1)))
 
-    def _locked_contains(self, points: Array) -> Array:
-        """``mesh.contains`` (embree) on the private mesh, under the trimesh lock."""
-        with self._trimesh_lock:
-            return self._query_mesh.contains(points)
+    def _inside(self, points: Array) -> Array:
+        """``(N,)`` the points ``(N, 3)`` are inside the body: the compiled exact inside test
+        (:class:`~yanarm_core.body.inside_kernel.InsideTest`, embree's ``mesh.contains`` on
+        every point tested). Thread-safe by design: read-only arrays, no lock, no GIL."""
+        return self._inside_test(points)
 
     def _locked_closest_point(self, points: Array) -> tuple[Array, Array]:
         """trimesh's closest point (its r-tree) on the private mesh, under the trimesh lock."""
@@ -365,8 +376,8 @@ class ClearanceField:
         face, by the compiled :func:`~yanarm_core.body.kernels.closest_point_on_triangles`
         (faces whose bounding box is farther than the best so far are skipped), so the
         answer is exact and no shared search structure is touched. More points: trimesh's
-        closest point in one batch, which can be about 1e-7 m long. The sign: embree's
-        inside test.
+        closest point in one batch, which can be about 1e-7 m long. The sign: the exact
+        inside test (:meth:`_inside`).
         """
         p = np.asarray(points, dtype=float)
         flat = p.reshape(-1, 3)
@@ -378,7 +389,7 @@ class ClearanceField:
                 cp[i], d[i] = self.closest_point(q)
         else:
             cp, d = self._locked_closest_point(flat)
-        inside = self._locked_contains(flat)
+        inside = self._inside(flat)
         return np.where(inside, -d, d).reshape(p.shape[:-1]), cp.reshape(p.shape)
 
     def closest_point(self, q: Array) -> tuple[Array, float]:
@@ -424,14 +435,15 @@ class ClearanceField:
         if exact_sign:
             near = ~outside & (np.abs(d) < self.grid.spacing)
             if near.any():
-                inside = self._locked_contains(comps[:, near].T)
+                inside = self._inside(comps[:, near].T)
                 d[near] = np.where(inside, -1.0, 1.0) * np.abs(d[near])
         return d
 
     def exact_sign(self, points: ArrayLike) -> Array:
-        """``+1`` outside, ``-1`` inside the body (embree inside test), ``(*b,)``."""
+        """``+1`` outside, ``-1`` inside the body, ``(*b,)``: the compiled exact inside test
+        (:meth:`_inside`; thread-safe by design, no lock)."""
         p = np.asarray(points, dtype=float)
-        inside = self._locked_contains(p.reshape(-1, 3))
+        inside = self._inside(p.reshape(-1, 3))
         return np.where(inside, -1.0, 1.0).reshape(p.shape[:-1])
 
 
