@@ -25,6 +25,22 @@ if UNDER_MUTATION:
     # warms its kernels at start.
     ik.warm_ik = small_n.warm_small_n = lambda: None
 
+
+def same_numbers(a, b) -> bool:
+    """``a == b``, nested lists and dicts of numbers; in a mutation run to 1e-12, since its
+    plain-Python small-N path (``math``'s atan2 and hypot) and the batched NumPy path agree to
+    an ulp, not bit for bit as the compiled paths of an ordinary run do."""
+    if not UNDER_MUTATION:
+        return a == b
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(same_numbers(a[k], b[k]) for k in a)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(same_numbers(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, float) and isinstance(b, float):
+        return abs(a - b) <= 1e-12 * max(1.0, abs(a), abs(b))
+    return a == b
+
+
 from app.settings import Settings  # noqa: E402
 from app.web import BackgroundServer  # noqa: E402
 from yanarm_core.design.spec import default_design, design_spec_to_json  # noqa: E402

@@ -14,6 +14,8 @@ import pytest
 
 from yanarm_core.body.sdf import CACHE_ENV
 
+from .conftest import same_numbers
+
 DESIGNS = [
     {"name": "paper", "alpha_deg": 72.0},
     {"name": "best mount", "alpha_deg": 72.0, "beta1_deg": -90.0},
@@ -40,11 +42,11 @@ def test_batch_equals_one_design_at_a_time(api: httpx.Client, clearance, options
     assert [d["name"] for d in batch["designs"]] == ["paper", "best mount", "too small", None]
     for design, got in zip(DESIGNS, batch["designs"], strict=True):
         one = one_design(api, design, clearance=clearance, **options)
-        assert got["best"] == one["best"]
+        assert same_numbers(got["best"], one["best"])
         assert got["unreachable"] == one["unreachable"]
         assert got["alpha_deg"] == pytest.approx(one["alpha_deg"], abs=1e-12)
         if clearance:
-            assert got["jl_m"] == one["jl_m"]
+            assert same_numbers(got["jl_m"], one["jl_m"])
             assert got["jl_link"] == one["jl_link"]
         else:
             assert "jl_m" not in got
@@ -81,11 +83,12 @@ def test_batch_warnings_are_the_single_reports_warnings(api: httpx.Client, clear
     for design, got in zip(WARNED, batch.json()["designs"], strict=True):
         one = one_design(api, design, clearance=clearance, mode=mode)
         assert got["warnings"] == one["warnings"], design
-        assert got["best"] == one["best"] and got["unreachable"] == one["unreachable"]
+        assert same_numbers(got["best"], one["best"])
+        assert got["unreachable"] == one["unreachable"]
         for key in ("alpha_deg", "alpha1_deg", "alpha2_deg"):
             assert got.get(key) == pytest.approx(one.get(key), abs=1e-12)
         if clearance:
-            assert (got["jl_m"], got["jl_link"]) == (one["jl_m"], one["jl_link"])
+            assert same_numbers(got["jl_m"], one["jl_m"]) and got["jl_link"] == one["jl_link"]
         seen |= {w["code"] for w in got["warnings"]}
     expected = {"collision", "near_collision"} if clearance else set()
     expected |= {"near_singular", "unreachable", "infeasible", "fragile_optimum"}
@@ -209,7 +212,7 @@ def test_batch_of_many_designs_matches_sampled_single_designs(api: httpx.Client)
     feasible = [k for k, d in enumerate(got) if d["best"] is not None]
     for k in [*rng.choice(feasible, 4, replace=False), *rng.choice(infeasible, 3, replace=False)]:
         one = one_design(api, designs[k], clearance=False)
-        assert got[k]["best"] == one["best"]
+        assert same_numbers(got[k]["best"], one["best"])
         if one["best"] is not None:
             assert got[k]["warnings"] == one["warnings"]
             continue

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from tests import reference as ref
+from tests.conftest import same_numbers
 from tests.test_batch import cli
 from yanarm_core.targets.poses import preset_pose_set
 
@@ -45,7 +46,8 @@ def test_api_batch_takes_both_angles_per_design(api: httpx.Client) -> None:
     poses = preset_pose_set("aaos").rotations_j
     for design, entry in zip(DESIGNS, got, strict=True):
         one = one_design(api, design)
-        assert entry["best"] == one["best"] and entry["unreachable"] == one["unreachable"]
+        assert same_numbers(entry["best"], one["best"])
+        assert entry["unreachable"] == one["unreachable"]
         a1, a2 = (math.radians(entry[k]) for k in ("alpha1_deg", "alpha2_deg"))
         b1, b2 = (math.radians(entry[k]) for k in ("beta1_deg", "beta2_deg"))
         sols = [ref.ik(a1, R, b1, b2, alpha2=a2) for R in poses]
