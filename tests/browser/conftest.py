@@ -1,8 +1,11 @@
 """Browser test harness: Debian's chromium through Playwright, one browser per session.
 
 Without chromium the browser tests skip, unless ``YANARM_REQUIRE_BROWSER=1`` (set by CI),
-where they fail: CI must not pass by skipping them. Each test gets fresh pages on the
-session's web server (``tests/conftest.py``), all closed after the test.
+where they fail: CI must not pass by skipping them. A test module's pages are on the session's
+web server (``tests/conftest.py``), open for the module and closed after it; a second
+reviewer's page (``second_viewer``) lives for one test. An open viser page costs about half a
+core even when idle (measured: Chromium's GPU process, whether the page is frozen or not), so
+pages are opened only where a test looks at them.
 """
 
 from __future__ import annotations
@@ -49,8 +52,9 @@ def chromium_at_normal_priority() -> None:
     """Put this session's chromium threads back at nice 0 where chromium raised them.
 
     Run as root, chromium raises its display threads to nice -8, the GPU process's main
-    thread among them, which runs the software WebGL of every page: the pages' frames then
-    take the CPU from the server and the test that wait for them. An unprivileged user's
+    thread among them, where every open page's frames are drawn in software (about half a
+    core per page even when idle): they then take the CPU from the server and the test that
+    wait for them. An unprivileged user's
     chromium runs at 0; so does this one's, after each page opens (threads of new processes).
     """
     if not Path("/proc/self/task").is_dir():  # Linux only; elsewhere nothing to do
@@ -91,47 +95,6 @@ def browser() -> Iterator[object]:
         chromium.close()
 
 
-class _ModulePage:
-    """One page of a module, with the DevTools session that freezes and thaws it."""
-
-    def __init__(self, browser, url: str) -> None:
-        self.context = new_test_context(browser)
-        self.page = self.context.new_page()
-        self.devtools = self.context.new_cdp_session(self.page)
-        self.frozen = False
-        open_viewer(self.page, url)
-        chromium_at_normal_priority()
-
-    def set_frozen(self, frozen: bool) -> None:
-        """Freeze (no script, no frames) or thaw the page (Chrome's page lifecycle).
-
-        A viser page draws frames continuously, a core's worth of software WebGL, whether or
-        not a test looks at it; a frozen page draws none, keeps its websocket and, thawed,
-        handles what arrived meanwhile like a tab brought back to the front.
-        """
-        if frozen != self.frozen:
-            state = "frozen" if frozen else "active"
-            self.devtools.send("Page.setWebLifecycleState", {"state": state})
-            self.frozen = frozen
-
-
-#: The open module pages (of the module running now), frozen while no test uses them.
-_OPEN_PAGES: list[_ModulePage] = []
-
-
-def freeze_module_pages() -> None:
-    """Freeze every open module page (each thaws when a test asks for it)."""
-    for module_page in _OPEN_PAGES:
-        module_page.set_frozen(True)
-
-
-@pytest.fixture(autouse=True)
-def _module_pages_frozen_until_used() -> None:
-    """Before each test: the module's pages stop drawing until the test takes one
-    (``viewer_pages(name)``, ``viewer``), so a test of something else runs at full speed."""
-    freeze_module_pages()
-
-
 @pytest.fixture(scope="module")
 def viewer_pages(browser, web_server: BackgroundServer) -> Iterator[Callable[[str], object]]:
     """``viewer_pages(name)`` -> the module's page of that name, opened on first use.
@@ -140,22 +103,22 @@ def viewer_pages(browser, web_server: BackgroundServer) -> Iterator[Callable[[st
     shaders and uploading the body before its first frame, so a module's tests share them,
     while what one module leaves on its page (a tab, a scroll position, the camera) cannot
     reach the next. Each page has its own browser context (no shared storage), like
-    separate users. A page is frozen between tests and thawed when a test asks for it.
+    separate users.
     """
-    pages: dict[str, _ModulePage] = {}
+    pages: dict[str, tuple[object, object]] = {}
 
     def get(name: str) -> object:
         if name not in pages:
-            freeze_module_pages()  # the other pages do not draw while this one loads
-            pages[name] = _ModulePage(browser, web_server.url)
-            _OPEN_PAGES.append(pages[name])
-        pages[name].set_frozen(False)
-        return pages[name].page
+            context = new_test_context(browser)
+            page = context.new_page()
+            open_viewer(page, web_server.url)
+            chromium_at_normal_priority()  # the threads of the page's new processes
+            pages[name] = (context, page)
+        return pages[name][1]
 
     yield get
-    for module_page in pages.values():
-        _OPEN_PAGES.remove(module_page)
-        module_page.context.close()
+    for context, _ in pages.values():
+        context.close()
 
 
 def _showing_default_design(page, api: httpx.Client) -> object:
@@ -201,13 +164,9 @@ def second_viewer(
 
     Closed after the test: every open page keeps drawing, which slows the others down.
     """
-    frozen = [m for m in _OPEN_PAGES if not m.frozen]
-    freeze_module_pages()  # the first page does not draw while this one compiles and loads
     context = new_test_context(browser)
     page = context.new_page()
     open_viewer(page, web_server.url)
     chromium_at_normal_priority()
-    for module_page in frozen:
-        module_page.set_frozen(False)
     yield _showing_default_design(page, api)
     context.close()

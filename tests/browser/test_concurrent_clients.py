@@ -62,8 +62,8 @@ def _expected_mount(sdf_cache_dir) -> dict:
 
 @pytest.fixture
 def core_answers(sdf_cache_dir) -> tuple[dict[float, dict], dict]:
-    """The core's own evaluations and mount search, computed before the page opens (a page
-    draws a core's worth of software WebGL, which these do not need)."""
+    """The core's own evaluations and mount search, computed before the page opens (an open
+    page costs about half a core even when idle, see ``conftest``)."""
     return _expected_evaluations(sdf_cache_dir), _expected_mount(sdf_cache_dir)
 
 

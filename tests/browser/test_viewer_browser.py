@@ -32,7 +32,7 @@ from app.snapshot import (
 from app.viewer.controls import ALPHA_LABEL
 from app.web import PAGE_TITLE
 
-from .conftest import VIEWPORT, freeze_module_pages
+from .conftest import VIEWPORT
 from .viewer_page import (
     alpha_after_drag,
     differing_fraction,
@@ -93,15 +93,12 @@ def test_health_counts_a_browser_joining_and_leaving(
 def test_canvas_shows_the_body_compared_with_a_blank_scene(viewer, browser) -> None:
     page = viewer
     shown = png_array(settled_screenshot(page))
-    region = clip_region(scene_clip(page))
-    viewport = page.viewport_size
-    freeze_module_pages()  # it does not draw while the blank page loads and settles
     # The same client with an empty scene: the blank page. A plain viser server, as the
     # internal one answers only the proxy.
     with contextlib.redirect_stdout(io.StringIO()):
         blank_server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     try:
-        blank_page = browser.new_page(viewport=viewport)
+        blank_page = browser.new_page(viewport=page.viewport_size)
         blank_page.goto(f"http://127.0.0.1:{blank_server.get_port()}/?fixedDpr=1&hideViserLogo")
         blank_page.wait_for_selector("canvas")
         wait_until(lambda: len(blank_server.get_clients()) > 0)
@@ -109,6 +106,7 @@ def test_canvas_shows_the_body_compared_with_a_blank_scene(viewer, browser) -> N
         blank_page.close()
     finally:
         blank_server.stop()
+    region = clip_region(scene_clip(page))
     assert warm_fraction(blank[region]) < 0.005  # only the small world-axes gizmo
     assert warm_fraction(shown[region]) > 0.02  # the translucent body fills part of the view
     assert differing_fraction(shown[region], blank[region]) > 0.05
