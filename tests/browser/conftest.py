@@ -10,11 +10,9 @@ pages are opened only where a test looks at them.
 
 from __future__ import annotations
 
-import contextlib
 import os
 import time
 from collections.abc import Callable, Iterator
-from pathlib import Path
 
 import httpx
 import numpy as np
@@ -48,36 +46,6 @@ def new_test_context(browser) -> object:
     return context
 
 
-def chromium_at_normal_priority() -> None:
-    """Put this session's chromium threads back at nice 0 where chromium raised them.
-
-    Run as root, chromium raises its display threads to nice -8, the GPU process's main
-    thread among them, where every open page's frames are drawn in software (about half a
-    core per page even when idle): they then take the CPU from the server and the test that
-    wait for them. An unprivileged user's
-    chromium runs at 0; so does this one's, after each page opens (threads of new processes).
-    """
-    if not Path("/proc/self/task").is_dir():  # Linux only; elsewhere nothing to do
-        return
-    parents: dict[int, tuple[int, str]] = {}
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        with contextlib.suppress(OSError):
-            pid, rest = stat.read_text().split(" (", 1)
-            name, fields = rest.rsplit(") ", 1)
-            parents[int(pid)] = (int(fields.split()[1]), name)
-    ours, found = set(), {os.getpid()}  # this process's descendants, a generation a step
-    while found:
-        ours |= found
-        found = {pid for pid, (ppid, _) in parents.items() if ppid in found} - ours
-    for pid in ours:
-        if "chrom" not in parents.get(pid, (0, ""))[1]:
-            continue
-        for task in Path(f"/proc/{pid}/task").glob("[0-9]*"):
-            with contextlib.suppress(OSError):
-                if os.getpriority(os.PRIO_PROCESS, int(task.name)) < 0:
-                    os.setpriority(os.PRIO_PROCESS, int(task.name), 0)
-
-
 @pytest.fixture(scope="session")
 def browser() -> Iterator[object]:
     """One headless chromium for the session (skip or fail without it, see module doc)."""
@@ -90,7 +58,6 @@ def browser() -> Iterator[object]:
 
     with sync_playwright() as playwright:
         chromium = launch_chromium(playwright)
-        chromium_at_normal_priority()
         yield chromium
         chromium.close()
 
@@ -112,7 +79,6 @@ def viewer_pages(browser, web_server: BackgroundServer) -> Iterator[Callable[[st
             context = new_test_context(browser)
             page = context.new_page()
             open_viewer(page, web_server.url)
-            chromium_at_normal_priority()  # the threads of the page's new processes
             pages[name] = (context, page)
         return pages[name][1]
 
@@ -167,6 +133,5 @@ def second_viewer(
     context = new_test_context(browser)
     page = context.new_page()
     open_viewer(page, web_server.url)
-    chromium_at_normal_priority()
     yield _showing_default_design(page, api)
     context.close()
