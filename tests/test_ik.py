@@ -198,8 +198,13 @@ def test_closed_form_equals_the_general_subproblem_pipeline():
     Paden-Kahan functions on the paper's axes."""
     from yanarm_core import paden_kahan_1, paden_kahan_2, rotate_about_axis
 
-    a = rng.uniform(0.1, np.pi - 0.1, 400)
-    th = rng.uniform(-np.pi, np.pi, (400, 3))
+    gen = np.random.default_rng(23)  # its own draws: the result does not depend on test order
+    a = gen.uniform(0.1, np.pi - 0.1, 400)
+    th = gen.uniform(-np.pi, np.pi, (400, 3))
+    # Away from the singular t2 = +-90 deg, where both are exact only to about sqrt(eps) (the
+    # closed form's docstring); tests of their own cover the rims.
+    th = th[np.abs(np.cos(th[:, 1])) > 1e-3]
+    a = a[: len(th)]
     R = forward_kinematics(a, th).rotation_j
     w = mechanism_axes(a)
     w1, w2, w3 = w[:, 0], w[:, 1], w[:, 2]

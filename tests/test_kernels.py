@@ -121,7 +121,10 @@ def test_link_minima_and_mount_minima_equal_lookup_and_argmin(field):
         if grid_only:  # no sample within a spacing of the surface
             assert per_link[0] == pytest.approx(d[:m1].min(), abs=1e-9)
             assert per_link[1] == pytest.approx(d[m1:].min(), abs=1e-9)
-            assert index.tolist() == [int(np.argmin(d[:m1])), int(np.argmin(d[m1:]))]
+            # The index of a smallest sample; at s = 0 every t1 gives the same point (on axis
+            # 1), so ties differ only by rounding: the value at the index, not the index.
+            assert d[:m1][index[0]] == pytest.approx(d[:m1].min(), abs=1e-12)
+            assert d[m1:][index[1]] == pytest.approx(d[m1:].min(), abs=1e-12)
         else:
             assert np.abs(d).min() < g.spacing
 
