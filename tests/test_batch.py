@@ -343,3 +343,32 @@ def test_a_batch_over_the_work_budget_is_refused_before_any_work(api: httpx.Clie
         json={"designs": designs, "poses": poses, "mode": "consistent", "clearance": False},
     )
     assert response.status_code == 200, response.text
+
+
+def test_batch_report_in_process_keys_warnings_and_body(sdf_cache_dir):
+    # The core's batch report without the server: the options once, the body with JL, each
+    # design's warnings by default (the single report's), and a refusal naming the field.
+    from yanarm_core.body.model import default_body
+    from yanarm_core.body.sdf import clearance_field
+    from yanarm_core.design.spec import default_design, design_spec_from_json
+    from yanarm_core.report.batch import batch_report
+    from yanarm_core.report.clearance import body_to_json
+    from yanarm_core.report.design_report import design_report
+
+    body = default_body()
+    field = clearance_field(body, cache_dir=sdf_cache_dir)
+    spec = default_design().replace(spread="var", mode="consistent")
+    designs = [{"alpha_deg": 72.0}, {"alpha1_deg": 60.0, "alpha2_deg": 80.0, "beta1_deg": -90.0}]
+    got = batch_report(spec, designs, body=body, field=field)
+    assert got["spread"] == "var" and got["mode"] == "consistent"
+    assert got["body"] == body_to_json(body)
+    for design, entry in zip(designs, got["designs"], strict=True):
+        one = design_report(design_spec_from_json(design, base=spec), body=body, field=field)
+        assert entry["warnings"] == one["warnings"]
+        assert same_numbers(entry["jl_m"], one["jl_m"])
+    assert "alpha_deg" not in got["designs"][1] and got["designs"][1]["alpha2_deg"] == 80.0
+    quiet = batch_report(spec, designs, warnings=False)
+    assert "body" not in quiet and all("warnings" not in d for d in quiet["designs"])
+    assert all("jl_m" not in d for d in quiet["designs"])
+    with pytest.raises(ValueError, match="^designs: expected at least one design$"):
+        batch_report(spec, [])

@@ -36,10 +36,11 @@ def cli_map() -> dict:
     return json.loads(yanarm("sweep", "--alpha1", GRID, "--alpha2", GRID, "--json").stdout)
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def report_map() -> dict:
-    """The same map from the core's report in this process (the one the API serves), which
-    the mutation tests can trace (docs/TESTING.md)."""
+    """The same map from the core's report in this process (the one the API serves), built
+    in each test that uses it: mutmut credits a function to the test whose setup called it,
+    so a module-scoped copy would hide the later tests from a mutation run (docs/TESTING.md)."""
     g = tuple(math.radians(float(v)) for v in GRID.split(":"))
     return json.loads(json.dumps(link_map_of_ranges(default_design(), g, g)))
 
@@ -198,6 +199,17 @@ def test_report_map_names_its_design_and_counts_its_pairs(report_map):
     )
     assert (report_map["beta1_deg"], report_map["beta2_deg"]) == (0.0, 0.0)
     assert report_map["poses"] == list(preset_pose_set("aaos").names)
+    assert set(report_map) == {
+        "mode", "spread", "range_measure", "beta1_deg", "beta2_deg", "poses", "alpha1_deg",
+        "alpha2_deg", "ar_op_deg", "pairs", "feasible_pairs", "best", "diagonal_best",
+    }  # fmt: skip
+    d = report_map["diagonal_best"]
+    assert d["alpha1_deg"] == d["alpha2_deg"]
+    for key in ("best", "diagonal_best"):
+        cell = report_map[key]
+        i = report_map["alpha1_deg"].index(cell["alpha1_deg"])
+        j = report_map["alpha2_deg"].index(cell["alpha2_deg"])
+        assert cell["ar_op_deg"] == pytest.approx(report_map["ar_op_deg"][i][j], abs=AR_OP_TOL_DEG)
     cells = [v for row in report_map["ar_op_deg"] for v in row]
     assert report_map["pairs"] == len(cells) == 121
     assert report_map["feasible_pairs"] == sum(v is not None for v in cells)
@@ -225,4 +237,20 @@ def test_report_map_over_budget_names_both_grids():
     with pytest.raises(ValueError, match="first_angle"):
         link_map_of_ranges(
             default_design(), (1.0, 0.5, 0.1), fine, names=("first_angle", "second_angle")
+        )
+
+
+def test_report_map_rounds_its_angles_and_reports_progress():
+    # 0.1-deg steps from 55.55: the grid's float noise is rounded away, not the decimals
+    g = tuple(math.radians(v) for v in (55.55, 55.85, 0.1))
+    calls = []
+    got = link_map_of_ranges(default_design(), g, g, progress=lambda i, n: calls.append((i, n)))
+    assert got["alpha1_deg"] == got["alpha2_deg"] == [55.55, 55.65, 55.75, 55.85]
+    assert calls and calls[-1][0] == calls[-1][1]
+    best = got["best"]
+    if best is not None:
+        assert best["alpha1_deg"] in got["alpha1_deg"] and best["alpha2_deg"] in got["alpha2_deg"]
+    with pytest.raises(ValueError, match="alpha2_step"):
+        link_map_of_ranges(
+            default_design(), g, (1.0, 2.0, 0.0), names=("alpha1_step", "alpha2_step")
         )

@@ -221,3 +221,74 @@ def test_report_without_overlays_has_an_empty_list():
     out = rom_report(_spec(), pose_records_to_set([{"plane_deg": 0, "elevation_deg": 30}], "t"),
                      step=math.radians(30), axial=AXIAL)  # fmt: skip
     assert out["overlays"] == []
+
+
+def test_overlay_json_keys_and_values_the_user_reads():
+    # The shape the CLI, the API and the ROM tab read (docs/CORE-API.md, README ROM section):
+    # every key, the pose numbering from 1, the motion's path and its tracking.
+    spec = _spec()
+    limits = np.radians(LIMITS_DEG)
+    poses = overlay_to_json(spec, _pose_overlay(), limits)
+    assert set(poses) == {
+        "label",
+        "kind",
+        "source",
+        "region",
+        "poses",
+        "poses_reached",
+        "poses_total",
+    }
+    assert (poses["label"], poses["kind"], poses["region"]) == ("poses:test", "poses", False)
+    first = poses["poses"][6]
+    assert set(first) == {
+        "number", "name", "plane_deg", "elevation_deg", "axial_deg", "reached", "in_workspace",
+        "branch",
+    }  # fmt: skip
+    assert (first["number"], first["name"]) == (7, "p6")
+    assert (first["plane_deg"], first["elevation_deg"], first["axial_deg"]) == pytest.approx(
+        POSES_DEG[6]
+    )
+    assert all(p["in_workspace"] for p in poses["poses"])  # 72 deg links reach every direction
+    assert poses["poses_total"] == len(POSES_DEG)
+    assert poses["poses_reached"] == sum(p["reached"] for p in poses["poses"])
+    task = overlay_to_json(spec, parse_overlay("task:combing hair"), limits)
+    assert set(task) == {
+        "label", "kind", "source", "name", "synthetic", "path", "frames_reached",
+        "frames_total", "first_unreached_frame", "tracked",
+    }  # fmt: skip
+    assert (task["kind"], task["name"], task["synthetic"]) == ("motion", "combing hair", True)
+    assert task["source"] == "task:combing hair"
+    path = task["path"]
+    assert set(path) == {"t_s", "plane_deg", "elevation_deg", "axial_deg", "reached"}
+    assert len(path["t_s"]) == task["frames_total"] == len(task_motion("combing hair"))
+    missed = [i for i, ok in enumerate(path["reached"]) if not ok]
+    assert task["first_unreached_frame"] == (missed[0] if missed else None)
+    assert task["frames_reached"] == task["frames_total"] - len(missed)
+    tracked = task["tracked"]
+    assert set(tracked) == {
+        "clearance", "follows", "start_branch", "first_failure", "branch_switch_frames",
+        "singularity_crossing_frames",
+    }  # fmt: skip
+    assert tracked["clearance"] is False  # the overlay tracks without a body
+    a = analyse_spec_motion(spec, task_motion("combing hair"))
+    assert tracked["follows"] is a.feasible
+    assert tracked["start_branch"] == int(a.branch[0])
+    if a.first_failure is not None:
+        assert tracked["first_failure"] == {
+            "frame": a.first_failure.frame,
+            "t_s": round(a.first_failure.t_s, 6),
+            "reason": a.first_failure.reason,
+        }
+    assert tracked["singularity_crossing_frames"] == list(a.singularity_crossings)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("poses:", "--overlay: expected"),
+        ("task:swimming", "task: expected one of reaching forward, reaching sideways, "),
+    ],
+)
+def test_parse_overlay_refuses_an_empty_value_and_names_the_tasks(text, message):
+    with pytest.raises(ValueError, match=message):
+        parse_overlay(text)
