@@ -37,6 +37,7 @@ from .geometry import (
     DEFAULT_LINK_RADII_M,
     DEFAULT_SAMPLES,
     DEFAULT_TUBE_RADIUS_M,
+    check_design_arguments,
     check_intervals_batch,
     check_link_radii,
     check_samples,
@@ -278,7 +279,7 @@ def design_clearance(
     """
     from . import kernels
 
-    a, a2, iv, b1, b2, radii, tube = _checked_design(
+    a, a2, iv, b1, b2, radii, tube = check_design_arguments(
         alpha, intervals, alpha2, beta1, beta2, link_radii, tube_radius
     )
     n1, n2, nl = check_samples(samples)
@@ -318,26 +319,6 @@ def design_clearance(
         if refine:
             dist = float(np.sign(dist)) * unsigned
     return _clearance(dist, centre, body_point, tube, link, np.array([t1, t2, u[2]]))
-
-
-def _checked_design(
-    alpha: float,
-    intervals: ArrayLike,
-    alpha2: float | None,
-    beta1: float,
-    beta2: float,
-    link_radii: tuple[float, float],
-    tube_radius: float,
-) -> tuple[float, float, Array, float, float, tuple[float, float], float]:
-    """One design's JL arguments checked: ``(a1, a2, intervals (3, 2), b1, b2, radii, tube)``."""
-    a = float(check_alpha(alpha))
-    a2 = a if alpha2 is None else float(check_alpha(alpha2, "alpha2"))
-    iv = check_intervals_batch(intervals)
-    if iv.shape != (3, 2):
-        raise ValueError(f"intervals: expected shape (3, 2) for one design, got {iv.shape}")
-    b1, b2 = float(check_finite("beta1", beta1)), float(check_finite("beta2", beta2))
-    radii, tube = check_link_radii(link_radii, tube_radius)
-    return a, a2, iv, b1, b2, radii, tube
 
 
 def _starts(

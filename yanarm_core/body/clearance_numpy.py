@@ -43,11 +43,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..kinematics.so3 import Array
-from .clearance import Clearance, _checked_design, _clearance, _link_point_j, _refine, _starts
+from .clearance import Clearance, _clearance, _link_point_j, _refine, _starts
 from .geometry import (
     DEFAULT_LINK_RADII_M,
     DEFAULT_SAMPLES,
     DEFAULT_TUBE_RADIUS_M,
+    check_design_arguments,
     check_samples,
     swept_points_j,
 )
@@ -337,7 +338,7 @@ def design_clearance_numpy(
 ) -> Clearance:
     """:func:`yanarm_core.body.clearance.design_clearance` (refined) in NumPy: the same
     arguments, steps and choices, the same :class:`~yanarm_core.body.clearance.Clearance`."""
-    a, a2, iv, b1, b2, radii, tube = _checked_design(
+    a, a2, iv, b1, b2, radii, tube = check_design_arguments(
         alpha, intervals, alpha2, beta1, beta2, link_radii, tube_radius
     )
     n1, n2, nl = check_samples(samples)

@@ -118,6 +118,27 @@ def check_samples(samples: tuple[int, int, int]) -> tuple[int, int, int]:
     return int(samples[0]), int(samples[1]), int(samples[2])
 
 
+def check_design_arguments(
+    alpha: float,
+    intervals: ArrayLike,
+    alpha2: float | None,
+    beta1: float,
+    beta2: float,
+    link_radii: tuple[float, float],
+    tube_radius: float,
+) -> tuple[float, float, Array, float, float, tuple[float, float], float]:
+    """One design's arguments checked, as its geometry and its JL take them:
+    ``(a1, a2, intervals (3, 2), b1, b2, radii, tube)``."""
+    a = float(check_alpha(alpha))
+    a2 = a if alpha2 is None else float(check_alpha(alpha2, "alpha2"))
+    iv = check_intervals_batch(intervals)
+    if iv.shape != (3, 2):
+        raise ValueError(f"intervals: expected shape (3, 2) for one design, got {iv.shape}")
+    b1, b2 = float(check_finite("beta1", beta1)), float(check_finite("beta2", beta2))
+    radii, tube = check_link_radii(link_radii, tube_radius)
+    return a, a2, iv, b1, b2, radii, tube
+
+
 def slerp(a: Array, b: Array, s: ArrayLike, angle: ArrayLike) -> Array:
     """Great-circle interpolation of unit vectors ``a -> b`` at ``angle`` apart, ``s`` in [0, 1]."""
     s = np.asarray(s, dtype=float)[..., None]
@@ -279,13 +300,9 @@ def mechanism_geometry(
             skips them (``swept_points_j`` is then empty: a drawing does not show them).
         draw_samples: points per drawn polyline and per side of the P3 patch.
     """
-    a = float(check_alpha(alpha))
-    a2 = a if alpha2 is None else float(check_alpha(alpha2, "alpha2"))
-    iv = check_intervals_batch(intervals)
-    if iv.shape != (3, 2):
-        raise ValueError(f"intervals: expected shape (3, 2) for one design, got {iv.shape}")
-    b1, b2 = float(check_finite("beta1", beta1)), float(check_finite("beta2", beta2))
-    radii, tube = check_link_radii(link_radii, tube_radius)
+    a, a2, iv, b1, b2, radii, tube = check_design_arguments(
+        alpha, intervals, alpha2, beta1, beta2, link_radii, tube_radius
+    )
     samples = None if samples is None else check_samples(samples)
     k = check_samples((draw_samples, draw_samples, draw_samples))[0]
     th = iv.mean(axis=-1) if theta is None else check_finite("theta", theta)
