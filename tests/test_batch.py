@@ -372,3 +372,97 @@ def test_batch_report_in_process_keys_warnings_and_body(sdf_cache_dir):
     assert all("jl_m" not in d for d in quiet["designs"])
     with pytest.raises(ValueError, match="^designs: expected at least one design$"):
         batch_report(spec, [])
+
+
+#: Unequal links only, all feasible on the aaos poses (a batch with no equal-link design); the
+#: first is a fragile optimum (AR_op changes by more than 10 % within +-2 deg).
+UNEQUAL_ONLY = [
+    {"alpha1_deg": 74.0, "alpha2_deg": 83.0},
+    {"alpha1_deg": 60.0, "alpha2_deg": 80.0, "beta1_deg": -90.0},
+    {"alpha1_deg": 53.0, "alpha2_deg": 58.0},
+]
+
+
+def test_batch_of_unequal_links_only_is_each_designs_single_report():
+    # Each design's evaluation and warnings (the fragility window moves both angles) against
+    # its own single-design report, one design at a time.
+    from yanarm_core.design.spec import default_design, design_spec_from_json
+    from yanarm_core.report.batch import batch_report
+    from yanarm_core.report.design_report import design_report
+
+    spec = default_design()
+    got = batch_report(spec, UNEQUAL_ONLY)
+    for design, entry in zip(UNEQUAL_ONLY, got["designs"], strict=True):
+        one = design_report(design_spec_from_json(design, base=spec))
+        assert one["best"] is not None and "alpha_deg" not in entry
+        assert (entry["alpha1_deg"], entry["alpha2_deg"]) == (one["alpha1_deg"], one["alpha2_deg"])
+        assert same_numbers(entry["best"], one["best"])
+        assert entry["warnings"] == one["warnings"], design
+    assert "fragile_optimum" in {w["code"] for w in got["designs"][0]["warnings"]}
+
+
+def _poses(n: int) -> list[dict]:
+    """``n`` distinct poses: planes 0..89 deg at elevations from 30 deg in 5 deg steps."""
+    return [
+        {"plane_deg": float(k % 90), "elevation_deg": 30.0 + 5 * (k // 90), "axial_deg": 0.0}
+        for k in range(n)
+    ]
+
+
+def test_batch_above_the_fragility_pose_limit_has_the_single_reports_warnings():
+    # Above 500 poses a report measures no fragility window: a feasible design far from the
+    # singularity has nothing to warn about, in the batch as in its single report.
+    from yanarm_core.design.spec import design_spec_from_json
+    from yanarm_core.report.batch import batch_report
+    from yanarm_core.report.design_report import design_report
+
+    spec = design_spec_from_json({"poses": _poses(501), "mode": "consistent"})
+    designs = [{"alpha_deg": 72.0}, {"alpha_deg": 110.0, "beta1_deg": -40.0}]
+    got = batch_report(spec, designs)
+    for design, entry in zip(designs, got["designs"], strict=True):
+        one = design_report(design_spec_from_json(design, base=spec))
+        assert one["fragility"] is None and one["best"] is not None
+        assert entry["warnings"] == one["warnings"]
+    assert got["designs"][0]["warnings"] == []
+
+
+def test_batch_jl_needs_the_body_and_its_field(sdf_cache_dir):
+    # A field without its body: no JL, so no JL cost in the work budget either. 2,101 designs
+    # x (1 pose + 2,000 for JL) would be over the 4,200,000 budget; without JL it is 2,101.
+    from yanarm_core.body.model import default_body
+    from yanarm_core.body.sdf import clearance_field
+    from yanarm_core.design.spec import design_spec_from_json
+    from yanarm_core.report.batch import batch_report
+
+    field = clearance_field(default_body(), cache_dir=sdf_cache_dir)
+    spec = design_spec_from_json({"poses": _poses(1), "mode": "consistent"})
+    got = batch_report(spec, [{"alpha_deg": 72.0}] * 2101, field=field)
+    assert len(got["designs"]) == 2101 and "body" not in got
+    assert all("jl_m" not in d and "jl_link" not in d for d in got["designs"])
+    assert got["designs"][0]["best"] is not None
+
+
+def test_batch_budget_refusal_counts_the_fragility_windows_only_with_warnings():
+    # 14,001 designs x 300 poses = 4,200,300 > 4,200,000, refused before any work. With
+    # warnings, one distinct design adds its fragility window: alpha +-2 deg in 0.1 deg steps,
+    # 41 alphas x 300 poses; without warnings (or above 500 poses) no window.
+    from yanarm_core.design.spec import design_spec_from_json
+    from yanarm_core.report.batch import batch_report
+
+    spec = design_spec_from_json({"poses": _poses(300), "mode": "consistent"})
+    designs = [{"alpha_deg": 72.0}] * 14001
+    with pytest.raises(ValueError) as on:
+        batch_report(spec, designs)
+    assert str(on.value).startswith(
+        "work budget: 14,001 designs x (300 poses) + 1 distinct designs x 41 alphas of the "
+        f"fragility window x 300 poses = {14001 * 300 + 41 * 300:,} units of work"
+    )
+    for options in ({"warnings": False}, {}):
+        if not options:  # 501 poses: no fragility check of the warnings, so no window
+            spec = design_spec_from_json({"poses": _poses(501), "mode": "consistent"})
+            designs = designs[:8400]
+        n = len(spec.poses)
+        with pytest.raises(ValueError) as off:
+            batch_report(spec, designs, **options)
+        want = f"work budget: {len(designs):,} designs x ({n} poses) = {len(designs) * n:,} units"
+        assert str(off.value).startswith(want), options

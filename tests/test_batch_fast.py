@@ -162,8 +162,9 @@ def test_non_finite_numbers_are_still_a_bug_not_an_answer() -> None:
     broken = type(batch.best)(
         **{**batch.best.__dict__, "ar_op": np.array([np.nan, batch.best.ar_op[1]])}
     )
-    with pytest.raises(RuntimeError, match="non-finite"):
+    with pytest.raises(RuntimeError) as bug:
         batch_to_json(type(batch)(**{**batch.__dict__, "best": broken}), poses=SPEC.poses)
+    assert str(bug.value) == "report holds a non-finite number: a design's angle, AR_op or JL"
     report = batch_report(SPEC, [{"alpha_deg": 72.0}], warnings=False)
     report["poses"][0]["plane_deg"] = math.inf  # outside the checked columns
     with pytest.raises(RuntimeError, match="non-finite"):

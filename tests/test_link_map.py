@@ -254,3 +254,59 @@ def test_report_map_rounds_its_angles_and_reports_progress():
         link_map_of_ranges(
             default_design(), g, (1.0, 2.0, 0.0), names=("alpha1_step", "alpha2_step")
         )
+
+
+def _reference_cell(alpha1_deg: float, alpha2_deg: float) -> float | None:
+    """AR_op (deg) of the aaos poses at one pair: the reference IK and the brute force."""
+    poses = preset_pose_set("aaos")
+    a1, a2 = math.radians(alpha1_deg), math.radians(alpha2_deg)
+    sols = [ref.ik(a1, R, 0.0, 0.0, alpha2=a2) for R in poses.rotations_j]
+    if not all(ok for ok, _ in sols):
+        return None
+    return ref.ar_op([np.degrees(s).tolist() for _, s in sols])[0]
+
+
+def test_report_map_diagonal_best_on_shifted_grids_is_the_best_shared_angle():
+    # The grids share 60, 70 and 80 deg at different indices (alpha1[1] = alpha2[0], ...): the
+    # diagonal's best is the smallest reference AR_op among those equal pairs, at its own pair.
+    a1, a2 = [50.0, 60.0, 70.0, 80.0], [60.0, 70.0, 80.0, 90.0]
+    got = link_map_report(default_design(), np.radians(a1), np.radians(a2))
+    shared = {a: _reference_cell(a, a) for a in (60.0, 70.0, 80.0)}
+    want = min((v, a) for a, v in shared.items() if v is not None)
+    d = got["diagonal_best"]
+    assert d["alpha1_deg"] == d["alpha2_deg"] == want[1]
+    assert d["ar_op_deg"] == pytest.approx(want[0], abs=AR_OP_TOL_DEG)
+    assert got["ar_op_deg"][a1.index(want[1])][a2.index(want[1])] == pytest.approx(
+        want[0], abs=AR_OP_TOL_DEG
+    )
+
+
+def test_report_map_grids_that_share_no_angle_have_no_diagonal_even_within_a_degree():
+    # 70.2 / 70.0 and 60.0 / 60.2 are feasible pairs a tenth of a degree apart from the diagonal
+    # (both reference cells feasible): not equal links, so no diagonal best.
+    a1, a2 = [60.0, 70.2], [60.2, 70.0]
+    assert _reference_cell(70.2, 70.0) is not None and _reference_cell(60.0, 60.2) is not None
+    got = link_map_report(default_design(), np.radians(a1), np.radians(a2))
+    assert got["diagonal_best"] is None
+    assert got["best"] is not None and got["feasible_pairs"] >= 2
+
+
+def test_report_map_with_no_feasible_pair_has_no_best():
+    # alpha 20 deg on both links leaves the aaos poses out of reach (reference IK): no pair.
+    assert _reference_cell(20.0, 20.0) is None
+    got = link_map_report(default_design(), np.radians([20.0]), np.radians([20.0]))
+    assert got["ar_op_deg"] == [[None]]
+    assert (got["best"], got["diagonal_best"]) == (None, None)
+    assert (got["pairs"], got["feasible_pairs"]) == (1, 0)
+
+
+def test_report_map_refuses_a_grid_outside_the_link_angles_naming_its_field():
+    # -10..10 deg is a valid (start, stop, step) but not link angles: the caller's name for it.
+    r = math.radians
+    with pytest.raises(ValueError, match="^second_angle: expected a link angle"):
+        link_map_of_ranges(
+            default_design(),
+            (r(50), r(60), r(5)),
+            (r(-10), r(10), r(5)),
+            names=("first", "second_angle"),
+        )
