@@ -381,6 +381,86 @@ def _served_seconds(url: str, bodies: list[dict], repeat: int = 1) -> list[float
     return asyncio.run(run())
 
 
+def _served_get_seconds(url: str, path: str, n: int = 301) -> list[float]:
+    """Seconds of ``n`` raw keep-alive ``GET path`` requests to the server at ``url``."""
+    parts = urlsplit(url)
+    raw = f"GET {path} HTTP/1.1\r\nHost: {parts.netloc}\r\n\r\n".encode()
+
+    async def run() -> list[float]:
+        reader, writer = await asyncio.open_connection(parts.hostname, parts.port)
+        try:
+            assert await http_exchange(reader, writer, raw) == 200
+            times = []
+            for _ in range(n):
+                t0 = time.perf_counter()
+                assert await http_exchange(reader, writer, raw) == 200
+                times.append(time.perf_counter() - t0)
+            return times
+        finally:
+            writer.close()
+
+    return asyncio.run(run())
+
+
+@contextlib.contextmanager
+def _floor_server(answer: bytes) -> Iterator[str]:
+    """``floor_server.py`` (a bare FastAPI app answering ``answer``) in its own process."""
+    import socket
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    with tempfile.NamedTemporaryFile(suffix=".json") as report:
+        report.write(answer)
+        report.flush()
+        script = Path(__file__).resolve().parent / "floor_server.py"
+        proc = subprocess.Popen(
+            [sys.executable, str(script), str(port), report.name], stdout=subprocess.PIPE, text=True
+        )
+        try:
+            assert proc.stdout is not None and "floor server" in proc.stdout.readline()
+            url = f"http://127.0.0.1:{port}/"
+            deadline = time.monotonic() + 30
+            while True:  # uvicorn listens a moment after the line
+                try:
+                    _served_get_seconds(url, "/api/health", n=1)
+                    break
+                except OSError:
+                    if time.monotonic() > deadline:
+                        raise
+                    time.sleep(0.05)
+            yield url
+        finally:
+            proc.send_signal(signal.SIGINT)
+            proc.wait(timeout=30)
+
+
+def _report_in_process_seconds(bodies: list[dict]) -> tuple[float, bytes]:
+    """The median time of the single-design answers of ``bodies`` computed in this process
+    (``design_report`` with JL and the API's encoding, no HTTP), and the median design's answer."""
+    from app.api.responses import ReportResponse
+    from yanarm_core.body.clearance import clearance_field
+    from yanarm_core.body.kernels import warm_kernels
+    from yanarm_core.body.model import default_body
+    from yanarm_core.design.spec import design_spec_from_json
+    from yanarm_core.report.design_report import design_report
+
+    body = default_body()
+    field = clearance_field(body)
+    warm_kernels()
+    warm_small_n()
+    specs = [design_spec_from_json(b) for b in bodies]
+    times = []
+    for spec in [specs[0], *specs]:
+        t0 = time.perf_counter()
+        ReportResponse(design_report(spec, body=body, field=field))
+        times.append(time.perf_counter() - t0)
+    order = np.argsort(times[1:])
+    median_spec = specs[int(order[len(order) // 2])]
+    answer = ReportResponse(design_report(median_spec, body=body, field=field)).body
+    return statistics.median(times[1:]), answer
+
+
 def _in_process_httpx_seconds(bodies: list[dict]) -> float:
     """The median of the same requests from httpx in the server's own process (a
     ``BackgroundServer``), as the table measured them before: client and server share a GIL."""
@@ -429,6 +509,7 @@ def batch_rows() -> list[tuple[str, ...]]:
         t_one_jl = statistics.median(_served_seconds(url, varied))
         t_one = statistics.median(_served_seconds(url, varied_no_jl))
         t_fixed_jl = statistics.median(_served_seconds(url, [{}] * 301))
+        t_health = statistics.median(_served_get_seconds(url, "/api/health"))
         # Throughput rows without the per-design warnings ("warnings": false, the switch for
         # pipelines); the cost of the warnings is a row of its own.
         t_batch = statistics.median(
@@ -444,14 +525,22 @@ def batch_rows() -> list[tuple[str, ...]]:
         proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=30)
     t_httpx_jl = _in_process_httpx_seconds(varied[:101])
+    # The floor: what the same requests cost a bare FastAPI app (same request model, no
+    # middleware) answering a fixed report of the same size, and the report alone.
+    t_report, answer = _report_in_process_seconds(varied)
+    with _floor_server(answer) as floor_url:
+        t_floor = statistics.median(_served_seconds(floor_url, varied))
+        t_floor_health = statistics.median(_served_get_seconds(floor_url, "/api/health"))
     rows = [
         (
             "POST /api/evaluate, one connection, with JL (p50; alpha varied per request)",
             ms(t_one_jl),
             "<= 2 ms",
             verdict(t_one_jl, 2e-3),
-            f"without JL {ms(t_one)}; the default design every time {ms(t_fixed_jl)}; httpx in "
-            f"the server's process (as measured before) {ms(t_httpx_jl)}",
+            f"without JL {ms(t_one)}; the default design every time {ms(t_fixed_jl)}; the floor: "
+            f"a bare FastAPI app answering a fixed report of the same size {ms(t_floor)}, "
+            f"the report alone in process {ms(t_report)}; GET /api/health {ms(t_health)} "
+            f"(bare app {ms(t_floor_health)}); httpx in the server's process {ms(t_httpx_jl)}",
         ),
         (
             "batch evaluation, 20,000 designs in one request, no JL, warnings off",

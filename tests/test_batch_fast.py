@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from pydantic import Field, TypeAdapter, ValidationError
 
-from app.api.responses import BatchReportResponse, ReportResponse
+from app.api.responses import BatchReportResponse
 from app.api.schemas import BatchDesignIn, EvaluateRequest, _plainly_valid_designs
 from yanarm_core.design.batch import MAX_BATCH_DESIGNS, evaluate_designs
 from yanarm_core.design.spec import design_spec_from_json
@@ -29,6 +29,8 @@ from yanarm_core.report.batch import (
 )
 from yanarm_core.report.design import link_angles_to_json
 from yanarm_core.targets.poses import MAX_POSE_NAME_CHARS
+
+from .json_floats import float_bits
 
 SPEC = design_spec_from_json({})
 UNEQUAL_BASE = design_spec_from_json({"alpha1_deg": 60.0, "alpha2_deg": 80.0, "beta1_deg": 5.0})
@@ -141,20 +143,10 @@ def test_msgspec_answer_holds_the_same_numbers_as_json_dumps() -> None:
     ]
     report = batch_report(SPEC, designs)
     fast = json.loads(BatchReportResponse(report).body)
-    plain = json.loads(ReportResponse(report).body)
+    plain = json.loads(json.dumps(report, allow_nan=False))
     assert fast == plain
 
-    def floats(x):
-        if isinstance(x, float):
-            yield bits(x)
-        elif isinstance(x, dict):
-            for v in x.values():
-                yield from floats(v)
-        elif isinstance(x, list):
-            for v in x:
-                yield from floats(v)
-
-    assert list(floats(fast)) == list(floats(plain))
+    assert list(float_bits(fast)) == list(float_bits(plain))
 
 
 def test_non_finite_numbers_are_still_a_bug_not_an_answer() -> None:

@@ -3,6 +3,12 @@
 
 Each request is read as a design (``design_spec_from_json``, as the GUI and ``--design``
 files are) and answered with the CLI's ``--json`` report of the same core call.
+
+A single design of at most :data:`INLINE_MAX_POSES` poses is evaluated on the event loop: at
+about a millisecond it costs less than the hand-off to a worker thread and back, which
+measured about 1 ms on the 2-core machine (README, "Performance of the design loop"); the
+viewer's websocket waits that long at most. Batches, larger pose sets and every other route
+run in the thread pool, so a long computation never blocks the loop.
 """
 
 from __future__ import annotations
@@ -12,11 +18,12 @@ from typing import Annotated
 
 import numpy as np
 from fastapi import APIRouter, Depends
+from starlette.concurrency import run_in_threadpool
 
 from yanarm_core.budgets import check_sweep_work
 from yanarm_core.design.coverage import design_coverage
 from yanarm_core.design.limits import design_margin, resolve_joint_limits
-from yanarm_core.design.spec import design_spec_from_json
+from yanarm_core.design.spec import DesignSpec, design_spec_from_json
 from yanarm_core.design.sweep import alpha_count, alpha_grid
 from yanarm_core.report import coverage_to_json
 from yanarm_core.report.batch import batch_report, gc_paused
@@ -32,15 +39,14 @@ from .schemas import CoverageRequest, EvaluateRequest, SweepRequest, TargetsIn
 router = APIRouter(tags=["design"], responses=BODY_ERRORS)
 
 
-@router.post(
-    "/evaluate",
-    summary="AR_op, ranges, intervals, branches, JL and warnings of one design, or a batch",
-)
-def evaluate(
-    req: EvaluateRequest, live: Annotated[LiveObjects, Depends(live_objects)]
-) -> ReportResponse:
+#: Most poses of a single design evaluated on the event loop itself (module doc): a design of
+#: the presets' four poses takes about 1 ms with JL, paper mode at this many about 2 ms.
+INLINE_MAX_POSES = 8
+
+
+def _evaluation(spec: DesignSpec, req: EvaluateRequest, live: LiveObjects) -> ReportResponse:
+    """The report of ``spec`` (or the batch of ``req.designs`` on it) as the response."""
     # The report of `yanarm evaluate --json` too: the endpoint and the CLI cannot differ.
-    spec = design_spec_from_json(req.design_json())
     if req.designs is not None:
         with gc_paused():  # tens of thousands of objects: no collections while they are built
             report = batch_report(
@@ -54,6 +60,19 @@ def evaluate(
     if not req.clearance:
         return ReportResponse(design_report(spec))
     return ReportResponse(design_report(spec, body=live.body, field=live.field))
+
+
+@router.post(
+    "/evaluate",
+    summary="AR_op, ranges, intervals, branches, JL and warnings of one design, or a batch",
+)
+async def evaluate(
+    req: EvaluateRequest, live: Annotated[LiveObjects, Depends(live_objects)]
+) -> ReportResponse:
+    spec = design_spec_from_json(req.design_json())
+    if req.designs is None and len(spec.poses) <= INLINE_MAX_POSES:
+        return _evaluation(spec, req, live)
+    return await run_in_threadpool(_evaluation, spec, req, live)
 
 
 @router.post(

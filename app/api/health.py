@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import cache
 from importlib.metadata import PackageNotFoundError, version
 from typing import Annotated, Any
 
@@ -12,7 +13,9 @@ from .deps import LiveObjects, live_objects
 router = APIRouter(tags=["health"])
 
 
+@cache
 def _package_version() -> str:
+    """The installed package's version, read once (reading the metadata takes about 0.4 ms)."""
     try:
         return version("yanarm")
     except PackageNotFoundError:
@@ -20,7 +23,8 @@ def _package_version() -> str:
 
 
 @router.get("/health", summary="Liveness, version and connected viewers")
-def health(live: Annotated[LiveObjects, Depends(live_objects)]) -> dict[str, Any]:
+# async: nothing here waits or computes, so no hand-off to the thread pool and back.
+async def health(live: Annotated[LiveObjects, Depends(live_objects)]) -> dict[str, Any]:
     return {
         "status": "ok",
         "version": _package_version(),
