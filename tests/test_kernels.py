@@ -110,23 +110,42 @@ def test_link_minima_and_mount_minima_equal_lookup_and_argmin(field):
         alphas, alphas, ws, lo, width, *samples, R1, R2, g.values, g.origin, g.spacing
     )
     assert inside.all()
+    checked_near = 0
     for k, (a, iv, b1, b2) in enumerate(designs):
         pts = swept_points_j(a, iv, beta1=b1, beta2=b2, samples=samples)
         d = trilinear_reference(g.values, g.origin, g.spacing, pts)
         assert dmin[k] == pytest.approx(d.min(), abs=1e-9)
         np.testing.assert_allclose(point[k], pts[np.argmin(d)], atol=1e-12)
-        per_link, index, grid_only = kernels.link_minima(
+        per_link, index, near, near_points, near_values, in_cube = kernels.link_minima(
             a, a, ws[k], lo[k], width[k], *samples, R1, R2, g.values, g.origin, g.spacing
         )
-        if grid_only:  # no sample within a spacing of the surface
-            assert per_link[0] == pytest.approx(d[:m1].min(), abs=1e-9)
-            assert per_link[1] == pytest.approx(d[m1:].min(), abs=1e-9)
-            # The index of a smallest sample; at s = 0 every t1 gives the same point (on axis
-            # 1), so ties differ only by rounding: the value at the index, not the index.
-            assert d[:m1][index[0]] == pytest.approx(d[:m1].min(), abs=1e-12)
-            assert d[m1:][index[1]] == pytest.approx(d[m1:].min(), abs=1e-12)
-        else:
-            assert np.abs(d).min() < g.spacing
+        assert in_cube
+        # The samples within a spacing of the surface, their points and grid values; the
+        # smallest of the rest per link, at an index whose value it is (at s = 0 every t1 gives
+        # the same point, on axis 1, so ties differ only by rounding).
+        is_near = np.abs(d) < g.spacing
+        np.testing.assert_array_equal(near, np.flatnonzero(is_near))
+        np.testing.assert_allclose(near_points.T, pts[is_near], atol=1e-12)
+        np.testing.assert_allclose(near_values, d[is_near], atol=1e-9)
+        for link, part in enumerate((slice(0, m1), slice(m1, None))):
+            far = np.where(is_near[part], np.inf, d[part])
+            assert per_link[link] == pytest.approx(far.min(), abs=1e-9)
+            if np.isfinite(far.min()):
+                assert far[index[link]] == pytest.approx(far.min(), abs=1e-12)
+        checked_near += int(is_near.any())
+    assert checked_near >= 2  # designs with samples near the surface were among them
+
+
+def test_link_minima_stops_at_a_sample_off_the_grid(field):
+    g = field.grid
+    w = kernels.axes_in_j(1.2, 1.2, 0.0, 0.0)
+    iv = np.radians([[-30.0, 30.0], [-120.0, -60.0], [0.0, 0.0]])
+    # link radii far beyond the cube's half side: every sample lies outside it
+    *_, in_cube = kernels.link_minima(
+        1.2, 1.2, w, iv[:, 0].copy(), iv[:, 1] - iv[:, 0], 8, 8, 4, 2.0, 2.5,
+        g.values, g.origin, g.spacing,
+    )  # fmt: skip
+    assert not in_cube
 
 
 def test_refinement_equals_the_numpy_refinement(field):

@@ -287,15 +287,18 @@ def design_clearance(
     w = kernels.axes_in_j(a, a2, b1, b2)  # rows: the axes in J
     lo, width = iv[:, 0].copy(), iv[:, 1] - iv[:, 0]
     grid = field.grid
-    dmin, index, grid_only = kernels.link_minima(
+    dmin, index, near, near_points, near_values, in_cube = kernels.link_minima(
         a, a2, w, lo, width, n1, n2, nl, *radii, grid.values, grid.origin, grid.spacing
     )
-    if not grid_only:  # a sample off the grid or near the surface: exact distances and signs
+    if not in_cube:  # a sample off the grid: exact distances and signs of every sample
         comps = kernels.swept_link_points(a, a2, w, lo, width, n1, n2, nl, radii[0], radii[1])
         d = field.signed_distance_components(comps)
         parts = (d[: n1 * nl], d[n1 * nl :])
         index = [int(np.argmin(x)) for x in parts]
         dmin = [float(x.min()) for x in parts]
+    elif len(near):  # within a spacing of the surface: the exact sign (sdf module doc)
+        signed = field.exact_sign(near_points.T) * np.abs(near_values)
+        dmin, index = _with_near_samples(dmin, index, near, signed, n1 * nl)
     starts, steps = _starts(index, (n1, n2, nl))
     exact_sign = True
     if refine:
@@ -319,6 +322,23 @@ def design_clearance(
         if refine:
             dist = float(np.sign(dist)) * unsigned
     return _clearance(dist, centre, body_point, tube, link, np.array([t1, t2, u[2]]))
+
+
+def _with_near_samples(
+    dmin: Array, index: Array, near: Array, signed: Array, m1: int
+) -> tuple[list[float], list[int]]:
+    """Each link's smallest value and first index over all its samples: ``dmin``/``index``
+    over those beyond a spacing of the surface (``link_minima``) and the near ones (``near``,
+    places in ``swept_points_j`` order; ``signed``, their exactly signed values); what
+    ``np.argmin`` of the signed distances of every sample gives (ties: the first)."""
+    best = [float(dmin[0]), float(dmin[1])]
+    at = [int(index[0]), int(index[1])]
+    for m, v in zip(near.tolist(), signed.tolist(), strict=True):
+        k = 0 if m < m1 else 1
+        i = m - k * m1
+        if v < best[k] or (v == best[k] and i < at[k]):
+            best[k], at[k] = v, i
+    return best, at
 
 
 def _starts(

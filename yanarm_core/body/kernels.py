@@ -180,12 +180,15 @@ def link_point(alpha1, alpha2, w, link, t1, t2, s, radius):
 
 @njit(cache=True)
 def link_minima(alpha1, alpha2, w, lo, width, n1, n2, nl, r1, r2, values, origin, spacing):
-    """The smallest grid value over each link's samples (``swept_points_j`` order) and its
-    sample index within the link: ``(dmin (2,), index (2,), grid_only)``.
+    """The smallest grid value over each link's samples (``swept_points_j`` order) beyond one
+    spacing of the surface, and the samples within it, where the grid's sign may be wrong:
+    ``(dmin (2,), index (2,), near (K,), near_points (3, K), near_values (K,), in_cube)``.
 
-    ``grid_only`` is False when a sample lies outside the cube or within one spacing of the
-    surface, where ``ClearanceField.signed_distance`` takes the exact answer: the caller
-    then uses that instead.
+    ``index`` is the first smallest sample's place within its link (``dmin`` inf where a
+    link has none); ``near`` the near samples' places in ``swept_points_j`` order, with their
+    points and grid values, for the caller's exact sign (``ClearanceField.exact_sign``).
+    ``in_cube`` is False, and the rest unfinished, when a sample lies outside the cube, where
+    ``ClearanceField.signed_distance`` takes the exact distance: the caller then does.
     """
     m1 = n1 * nl
     total = m1 + n1 * n2 * nl
@@ -197,17 +200,26 @@ def link_minima(alpha1, alpha2, w, lo, width, n1, n2, nl, r1, r2, values, origin
     uz = oz + spacing * (values.shape[2] - 1)
     dmin = np.full(2, np.inf)
     index = np.zeros(2, np.int64)
+    near = np.empty(total, np.int64)
+    near_values = np.empty(total)
+    count = 0
     for m in range(total):
         x, y, z = pts[0, m], pts[1, m], pts[2, m]
         if x < ox or y < oy or z < oz or x > ux or y > uy or z > uz:
-            return dmin, index, False
+            return dmin, index, near[:0], np.empty((3, 0)), near_values[:0], False
         v = _lookup(values, ox, oy, oz, spacing, x, y, z)
         if abs(v) < spacing:
-            return dmin, index, False
+            near[count], near_values[count] = m, v
+            count += 1
+            continue
         k = 0 if m < m1 else 1
         if v < dmin[k]:
             dmin[k], index[k] = v, m - k * m1
-    return dmin, index, True
+    near_points = np.empty((3, count))
+    for q in range(count):
+        for c in range(3):
+            near_points[c, q] = pts[c, near[q]]
+    return dmin, index, near[:count].copy(), near_points, near_values[:count].copy(), True
 
 
 @njit(cache=True)
