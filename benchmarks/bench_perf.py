@@ -41,7 +41,7 @@ from urllib.parse import urlsplit
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import http_exchange, median_seconds, print_table  # noqa: E402
+from common import http_exchange, median_seconds, print_table, wait_until_idle  # noqa: E402
 
 from yanarm_core import forward_kinematics, solve_ik  # noqa: E402
 from yanarm_core.design import sweep  # noqa: E402
@@ -506,9 +506,12 @@ def batch_rows() -> list[tuple[str, ...]]:
     quiet = {"warnings": False}
     proc, url = start_server(str(default_cache_dir()))
     try:
-        t_one_jl = statistics.median(_served_seconds(url, varied))
-        t_one = statistics.median(_served_seconds(url, varied_no_jl))
-        t_fixed_jl = statistics.median(_served_seconds(url, [{}] * 301))
+        # The steady state: the server's start-up work (the viewer's first scene, ~0.6 s of
+        # CPU after its start message) done first; requests during it took ~1 ms longer.
+        wait_until_idle(proc.pid)
+        t_one_jl = statistics.median(_served_seconds(url, varied, repeat=3))
+        t_one = statistics.median(_served_seconds(url, varied_no_jl, repeat=3))
+        t_fixed_jl = statistics.median(_served_seconds(url, [{}] * 301, repeat=3))
         t_health = statistics.median(_served_get_seconds(url, "/api/health"))
         # Throughput rows without the per-design warnings ("warnings": false, the switch for
         # pipelines); the cost of the warnings is a row of its own.
@@ -529,7 +532,7 @@ def batch_rows() -> list[tuple[str, ...]]:
     # middleware) answering a fixed report of the same size, and the report alone.
     t_report, answer = _report_in_process_seconds(varied)
     with _floor_server(answer) as floor_url:
-        t_floor = statistics.median(_served_seconds(floor_url, varied))
+        t_floor = statistics.median(_served_seconds(floor_url, varied, repeat=3))
         t_floor_health = statistics.median(_served_get_seconds(floor_url, "/api/health"))
     rows = [
         (

@@ -42,3 +42,26 @@ async def http_exchange(
     match = re.search(rb"content-length: *(\d+)", head, re.IGNORECASE)
     await reader.readexactly(int(match.group(1)) if match else 0)
     return status
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time (s) the process ``pid`` has used (Linux ``/proc``)."""
+    import os
+
+    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def wait_until_idle(pid: int, quiet_s: float = 0.5, timeout_s: float = 30.0) -> float:
+    """Wait until the process ``pid`` has used less than 2 % of a core for ``quiet_s`` (a
+    server's start-up work done: after its start message, ``yanarm serve`` spends about
+    0.6 s of CPU building the viewer's first scene); the seconds waited."""
+    t0 = time.monotonic()
+    last = cpu_seconds(pid)
+    while time.monotonic() - t0 < timeout_s:
+        time.sleep(quiet_s)
+        now = cpu_seconds(pid)
+        if now - last < 0.02 * quiet_s:
+            break
+        last = now
+    return time.monotonic() - t0

@@ -195,6 +195,28 @@ def test_evaluate_matches_brute_force_over_branch_combinations(
     )
 
 
+@pytest.mark.parametrize("n_poses", [8, 9, 11])
+def test_evaluate_of_more_poses_matches_brute_force(api: httpx.Client, n_poses: int) -> None:
+    """Up to ``INLINE_MAX_POSES`` (8) poses the answer is computed on the event loop, beyond
+    it in the thread pool: both agree with every branch combination tried."""
+    rng = np.random.default_rng(n_poses)
+    poses = [
+        {"plane_deg": float(p), "elevation_deg": float(e), "axial_deg": float(x)}
+        for p, e, x in zip(
+            rng.uniform(-30, 120, n_poses), rng.uniform(20, 150, n_poses),
+            rng.uniform(-40, 40, n_poses), strict=True,
+        )
+    ]  # fmt: skip
+    body = _post(api, "/api/evaluate", {"alpha_deg": 80.0, "poses": poses, "beta1_deg": -40})
+    assert len(body["poses"]) == n_poses
+    reachable = [p["branches_deg"] for p in body["ik"] if p["reachable"]]
+    assert len(reachable) == n_poses, "the random poses were meant to be reachable"
+    ar, combo = _brute_force_ar_op(reachable)
+    assert body["best"]["ar_op_deg"] == pytest.approx(ar, abs=1e-7)
+    assert tuple(body["best"]["branches"]) == combo
+    assert "jl_m" in body
+
+
 def _reference_intervals_deg(report: dict, alpha_deg: float, b1_deg: float, b2_deg: float):
     """The optimum intervals of the report's poses by the independent reference: its IK on
     each pose's globe rotation, then AR_op over every branch combination."""
