@@ -147,3 +147,23 @@ def test_sweep_report_with_a_body_measures_jl_on_its_grid_and_reports_progress(s
     hit = sweep_report(spec.replace(clearance_margin_m=0.0), _grid(*COARSE), field=inside)
     assert hit["optimum"]["chosen"] is None and hit["optimum"]["binding"] == ["clearance"]
     assert [w["code"] for w in hit["warnings"]] == ["infeasible"]
+
+
+def test_sweep_report_sweeps_with_the_designs_mount_and_mode():
+    # Each alpha's AR_op against the reference IK and brute force at the design's own mount and
+    # in its mode (not the defaults: beta 0, paper mode).
+    spec = make_design(mode="consistent", beta1=math.radians(-40.0), beta2=math.radians(15.0))
+    report = sweep_report(spec, _grid(*COARSE))
+    assert report["mode"] == "consistent"
+    for i in range(0, len(report["alpha_deg"]), 10):
+        alpha = math.radians(report["alpha_deg"][i])
+        sols = [reference.ik(alpha, R, spec.beta1, spec.beta2) for R in spec.poses.rotations_j]
+        want = None
+        if all(ok for ok, _ in sols):
+            best = reference.ar_op([np.degrees(s).tolist() for _, s in sols], "consistent")
+            want = None if best is None else best[0]
+        if want is None:
+            assert report["ar_op_deg"][i] is None, i
+        else:
+            assert report["ar_op_deg"][i] == pytest.approx(want, abs=1e-6), i
+    assert any(v is not None for v in report["ar_op_deg"][::10])

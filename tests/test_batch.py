@@ -401,7 +401,7 @@ def test_batch_of_unequal_links_only_is_each_designs_single_report():
     assert "fragile_optimum" in {w["code"] for w in got["designs"][0]["warnings"]}
 
 
-def _poses(n: int) -> list[dict]:
+def distinct_poses(n: int) -> list[dict]:
     """``n`` distinct poses: planes 0..89 deg at elevations from 30 deg in 5 deg steps."""
     return [
         {"plane_deg": float(k % 90), "elevation_deg": 30.0 + 5 * (k // 90), "axial_deg": 0.0}
@@ -416,7 +416,7 @@ def test_batch_above_the_fragility_pose_limit_has_the_single_reports_warnings():
     from yanarm_core.report.batch import batch_report
     from yanarm_core.report.design_report import design_report
 
-    spec = design_spec_from_json({"poses": _poses(501), "mode": "consistent"})
+    spec = design_spec_from_json({"poses": distinct_poses(501), "mode": "consistent"})
     designs = [{"alpha_deg": 72.0}, {"alpha_deg": 110.0, "beta1_deg": -40.0}]
     got = batch_report(spec, designs)
     for design, entry in zip(designs, got["designs"], strict=True):
@@ -435,7 +435,7 @@ def test_batch_jl_needs_the_body_and_its_field(sdf_cache_dir):
     from yanarm_core.report.batch import batch_report
 
     field = clearance_field(default_body(), cache_dir=sdf_cache_dir)
-    spec = design_spec_from_json({"poses": _poses(1), "mode": "consistent"})
+    spec = design_spec_from_json({"poses": distinct_poses(1), "mode": "consistent"})
     got = batch_report(spec, [{"alpha_deg": 72.0}] * 2101, field=field)
     assert len(got["designs"]) == 2101 and "body" not in got
     assert all("jl_m" not in d and "jl_link" not in d for d in got["designs"])
@@ -449,7 +449,7 @@ def test_batch_budget_refusal_counts_the_fragility_windows_only_with_warnings():
     from yanarm_core.design.spec import design_spec_from_json
     from yanarm_core.report.batch import batch_report
 
-    spec = design_spec_from_json({"poses": _poses(300), "mode": "consistent"})
+    spec = design_spec_from_json({"poses": distinct_poses(300), "mode": "consistent"})
     designs = [{"alpha_deg": 72.0}] * 14001
     with pytest.raises(ValueError) as on:
         batch_report(spec, designs)
@@ -459,7 +459,7 @@ def test_batch_budget_refusal_counts_the_fragility_windows_only_with_warnings():
     )
     for options in ({"warnings": False}, {}):
         if not options:  # 501 poses: no fragility check of the warnings, so no window
-            spec = design_spec_from_json({"poses": _poses(501), "mode": "consistent"})
+            spec = design_spec_from_json({"poses": distinct_poses(501), "mode": "consistent"})
             designs = designs[:8400]
         n = len(spec.poses)
         with pytest.raises(ValueError) as off:

@@ -430,3 +430,75 @@ def test_design_report_of_unequal_links_measures_link_2_as_an_arc_of_alpha2(defa
     assert report["jl_m"] <= sampled + 1e-9  # the refined minimum is no larger
     assert report["jl_m"] == pytest.approx(sampled, abs=1e-3)
     assert report["fragility"] is not None
+
+
+def _one_mount_result(alpha: float, best: MountChoice) -> MountResult:
+    """A search's answer on a grid of the one mount ``best`` (feasible, paper mode)."""
+    feasible = np.array([[True]])
+    return MountResult(
+        alpha=alpha,
+        beta1_grid=np.array([best.beta1]),
+        beta2_grid=np.array([best.beta2]),
+        reachable=feasible,
+        feasible=feasible,
+        ar_op=np.array([[best.ar_op]]),
+        jl=np.array([[best.jl_m]]),
+        intervals=best.intervals[None, None],
+        best=best,
+        pareto=(best,),
+        mode="paper",
+        spread="std",
+        range_measure="linear",
+    )
+
+
+def test_mount_report_warns_as_the_design_at_its_best_mount_with_the_searchs_jl(default_field):
+    # A search's answer at the best mount (30, 10) deg, its JL that of the design's own report
+    # there: the same warnings, word for word (the mount moves the near-singular margins; the
+    # collision names the link), and the body once.
+    from yanarm_core.design.spec import design_spec_from_json
+    from yanarm_core.report.mount import mount_report
+
+    body, field = default_field
+    spec = design_spec_from_json({"alpha_deg": 72.0})
+    at_best = design_report(spec.replace(beta1=D(30.0), beta2=D(10.0)), body=body, field=field)
+    assert [w["code"] for w in at_best["warnings"]] == ["collision", "near_singular"]
+    mech, skin = (np.array(p) for p in at_best["jl_points_m"])
+    clearance = Clearance(at_best["jl_m"], mech, skin, at_best["jl_link"], np.zeros(3))
+    best = MountChoice(
+        beta1=D(30.0),
+        beta2=D(10.0),
+        index=(1, 1),
+        jl_m=at_best["jl_m"],
+        ar_op=D(at_best["best"]["ar_op_deg"]),
+        intervals=np.radians(at_best["best"]["intervals_deg"]),
+        clearance=clearance,
+    )
+    got = mount_report(spec, _one_mount_result(spec.alpha, best), body)
+    assert got["warnings"] == at_best["warnings"]
+    link = at_best["jl_link"].replace("link", "link ")  # "link1" is worded "link 1"
+    assert f"{link} passes {-1000 * at_best['jl_m']:.1f} mm inside" in got["warnings"][0]["message"]
+    assert got["body"] == body_to_json(body) and got["best"]["jl_link"] == at_best["jl_link"]
+
+
+def test_sweep_to_json_keeps_nine_decimals_of_the_link_angles():
+    # A grid value with more decimals than the report keeps (it hides a grid's float noise).
+    base = _sweep(None)
+    alphas = np.radians([40.1234567891234, 72.25, 100.00000000012])
+    sweep = AlphaSweep(alphas, base.feasible, base.combos, None)
+    got = sweep_to_json(sweep, mode="paper", spread="std", range_measure="linear")
+    assert got["alpha_deg"] == [40.123456789, 72.25, 100.0]
+
+
+def test_mount_report_of_a_best_mount_without_closest_points_names_no_link():
+    # A hand-made answer whose best mount carries JL but no closest points (MountChoice allows
+    # it): JL 12.3 mm clears the 10 mm margin, so the warnings are the design's own at that
+    # mount (its report without a body), and no link is named.
+    from yanarm_core.report.mount import mount_report
+
+    best = _choice()
+    spec = default_design()
+    got = mount_report(spec, _one_mount_result(spec.alpha, best))
+    own = design_report(spec.replace(beta1=best.beta1, beta2=best.beta2))
+    assert got["warnings"] == own["warnings"]
+    assert "jl_link" not in got["best"] and "body" not in got

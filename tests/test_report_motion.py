@@ -30,7 +30,7 @@ from yanarm_core.report.motion import (
 from yanarm_core.targets.motions import TASK_NAMES, TASKS, Motion
 
 from . import reference
-from .jl_check import link_point
+from .jl_check import LINK_RADII_M, link_point
 
 D = math.radians
 
@@ -223,3 +223,65 @@ def test_task_table_has_one_row_per_built_in_task_with_its_peak():
     assert got["beta2_deg"] == pytest.approx(10.0)
     assert got["joint_limits"] == "none"
     assert got["singularity_margin_deg"] == pytest.approx(math.degrees(spec.singularity_margin))
+
+
+def test_summary_rounds_the_largest_amplification_to_three_decimals():
+    a = replace(_analysis(), amplification=np.array([np.nan, 2.0024691, 1.5]))
+    assert summary_to_json(a)["max_amplification"] == 2.002
+
+
+def test_motion_frames_keep_four_decimals_of_the_globe_angles():
+    # frames built from the globe convention of tests/reference.py, with more decimals than kept
+    globe = [[12.345678, 40.1234567, 5.555555], [20.0, 50.0, -10.0], [-33.33333, 95.55556, 0.0]]
+    R = np.stack([reference.globe(*np.radians(g)) for g in globe])
+    motion = Motion("globe", np.array([0.0, 0.1234567, 0.25]), R, "t")
+    got = motion_to_json(default_design(), motion, _analysis())
+    assert [f["globe_deg"] for f in got["frames"]] == [
+        [12.3457, 40.1235, 5.5556],
+        [20.0, 50.0, -10.0],
+        [-33.3333, 95.5556, 0.0],
+    ]
+
+
+def _link_points(spec, theta) -> np.ndarray:
+    """Both links' centre lines (41 points each) in J at joint angles ``theta``, for the
+    design's two link angles and mount (the reference axes, scipy rotations)."""
+    w = reference.axes(*spec.link_angles)
+    out = []
+    for link, (a, b) in enumerate(((w[0], w[1]), (w[1], w[2]))):
+        for s in np.linspace(0.0, 1.0, 41):
+            p = LINK_RADII_M[link] * reference.arc(a, b, [s])[0]
+            if link == 1:
+                p = Rotation.from_rotvec(w[1] * theta[1]).apply(p)
+            p = Rotation.from_rotvec(w[0] * theta[0]).apply(p)
+            out.append(reference.mount(spec.beta1, spec.beta2) @ p)
+    return np.array(out)
+
+
+def test_analysed_motion_of_unequal_links_tracks_and_measures_jl_at_the_mount(sdf_cache_dir):
+    # Frames made by the reference chain of unequal links (64 deg second link) at a mount with
+    # both angles: the tracked angles give the frames back, and JL is trimesh's distance from
+    # the links' centre lines (within 0.5 mm here; with equal links it would be 30 mm less).
+    body = default_body()
+    field = clearance_field(body, cache_dir=sdf_cache_dir)
+    spec = default_design().replace(
+        alpha2=D(64.0), beta1=D(-20.0), beta2=D(30.0), joint_limits="none"
+    )
+    a1, a2 = spec.link_angles
+    theta = np.array([-1.0, -0.4, 0.5]) + np.linspace(0.0, 1.0, 4)[:, None] * [0.2, 0.1, -0.2]
+    R = np.stack([reference.fk(a1, th, spec.beta1, spec.beta2, alpha2=a2) for th in theta])
+    a = analyse_spec_motion(spec, Motion("m", np.linspace(0.0, 1.0, 4), R, "t"), field)
+    got = np.stack([reference.fk(a1, th, spec.beta1, spec.beta2, alpha2=a2) for th in a.theta])
+    np.testing.assert_allclose(got, R, atol=1e-9)
+    tube = 0.015
+    for i, th in enumerate(a.theta):
+        d = -signed_distance(body.obstacle, _link_points(spec, th))  # trimesh: positive inside
+        assert a.jl[i] == pytest.approx(d.min() - tube, abs=5e-4), i
+
+
+def test_task_table_with_a_body_has_each_tasks_smallest_jl(sdf_cache_dir):
+    field = clearance_field(default_body(), cache_dir=sdf_cache_dir)
+    got = task_table(default_design(), field)
+    assert [r["task"] for r in got["tasks"]] == list(TASK_NAMES)
+    for row in got["tasks"]:
+        assert isinstance(row["min_jl_m"], float) and -0.3 < row["min_jl_m"] < 0.3, row

@@ -182,3 +182,13 @@ def test_report_passes_the_designs_link_angles_mount_and_axial_grid():
         ]
         is None
     )
+
+
+def test_report_grids_keep_nine_decimals_of_their_degrees():
+    # Axial steps 1.2e-10 deg longer than 45: below the 1e-9 deg the report keeps.
+    axial = (math.radians(-90), math.radians(90), math.radians(45.00000000012))
+    out = rom_report(
+        make_design(joint_limits="none"), named_pose_set("aaos"), step=math.radians(30), axial=axial
+    )
+    assert out["axial_deg"] == [-90.0, -45.0, 0.0, 45.0, 90.0]
+    assert out["planes_deg"][:3] == [-180.0, -150.0, -120.0]

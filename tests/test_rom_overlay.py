@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from tests import reference
 from tests.reference import inside_interval_deg
 from yanarm_core import make_design, solve_ik
 from yanarm_core.design.limits import check_joint_limits_deg
@@ -16,7 +17,7 @@ from yanarm_core.report.motion import analyse_spec_motion
 from yanarm_core.report.rom import rom_report
 from yanarm_core.report.rom_overlay import Overlay, overlay_to_json, parse_overlay
 from yanarm_core.targets.motion_files import load_motion_file
-from yanarm_core.targets.motions import task_motion
+from yanarm_core.targets.motions import Motion, task_motion
 from yanarm_core.targets.poses import pose_records_to_set
 
 LIMITS_DEG = [[-120, 150], [-170, 40], [100, -100]]
@@ -292,3 +293,39 @@ def test_overlay_json_keys_and_values_the_user_reads():
 def test_parse_overlay_refuses_an_empty_value_and_names_the_tasks(text, message):
     with pytest.raises(ValueError, match=message):
         parse_overlay(text)
+
+
+def test_motion_overlay_tracks_a_motion_of_the_designs_own_unequal_links():
+    # Frames made by the reference chain of unequal links 30 / 100 deg at the design's mount,
+    # far from t2 = +-90 deg: a motion the design follows from start to end, without a branch
+    # switch or a singularity crossing (equal 30 deg links would not reach its first frame).
+    spec = make_design(
+        alpha=math.radians(30.0), alpha2=math.radians(100.0), joint_limits="none", beta1=0.3
+    )
+    a1, a2 = spec.link_angles
+    theta = np.array([-1.0, -0.4, 0.5]) + np.linspace(0.0, 1.0, 5)[:, None] * [0.2, 0.1, -0.2]
+    R = np.stack([reference.fk(a1, th, spec.beta1, spec.beta2, alpha2=a2) for th in theta])
+    motion = Motion("own", np.linspace(0.0, 1.0, 5), R, "test")
+    out = overlay_to_json(spec, Overlay("motion:own", motion=motion), np.radians([[-180, 180]] * 3))
+    tracked = out["tracked"]
+    assert tracked["follows"] is True and tracked["first_failure"] is None
+    assert tracked["branch_switch_frames"] == [] and tracked["singularity_crossing_frames"] == []
+    assert out["frames_reached"] == out["frames_total"] == 5
+
+
+def test_motion_overlay_starts_on_the_branch_of_the_first_frame_before_a_switch():
+    # t2 from -83 to -97 deg between frames 0 and 1 (the reference chain): the motion crosses
+    # the singularity there and the tracked branch switches at frame 1; the overlay's start
+    # branch is frame 0's, as the motion analysis labels it.
+    spec = make_design(joint_limits="none", singularity_margin=0.0)
+    theta = np.array([[0.5, -1.45, 0.3], [0.55, -1.7, 0.25], [0.6, -1.8, 0.2], [0.65, -1.9, 0.15]])
+    R = np.stack([reference.fk(spec.alpha, th) for th in theta])
+    motion = Motion("across", np.linspace(0.0, 1.0, 4), R, "test")
+    tracked = overlay_to_json(
+        spec, Overlay("motion:across", motion=motion), np.radians([[-180, 180]] * 3)
+    )["tracked"]
+    assert tracked["branch_switch_frames"] == [1] and tracked["singularity_crossing_frames"] == [1]
+    assert tracked["follows"] is False and tracked["first_failure"]["frame"] == 1
+    a = analyse_spec_motion(spec, motion)
+    assert a.branch[0] != a.branch[1]
+    assert tracked["start_branch"] == int(a.branch[0])

@@ -25,6 +25,7 @@ from yanarm_core.targets.poses import pose_records_to_set
 
 from . import reference
 from .sphere_body import spheres  # noqa: F401  (fixture)
+from .test_batch import distinct_poses
 
 #: Degrees on either side of a threshold: far above rounding, far below any real margin.
 EPS_DEG = 0.01
@@ -301,3 +302,50 @@ def test_the_explorer_view_carries_the_reports_warnings(spheres, alpha_deg):  # 
     report = design_report(spec, body=body, field=field)
     for key in ("warnings", "feasible_alpha_deg", "fragility"):
         assert view.checks_json[key] == report[key], key
+
+
+# --- what the warnings are made of, at their edges ------------------------------------------
+
+
+def test_fragility_is_measured_up_to_500_poses_and_only_for_a_feasible_design():
+    def report(n_poses: int) -> dict:
+        poses = pose_records_to_set(distinct_poses(n_poses), "test")
+        return design_report(make_design(mode="consistent").replace(poses=poses))
+
+    at_limit, over = report(500), report(501)
+    assert at_limit["best"] is not None and at_limit["fragility"] is not None
+    assert over["best"] is not None and over["fragility"] is None
+    infeasible = design_report(make_design(alpha=math.radians(20.0)))  # poses out of reach
+    assert infeasible["best"] is None and infeasible["fragility"] is None
+
+
+def test_singularity_margin_reads_back_to_nine_decimals():
+    assert (
+        design_report(make_design(singularity_margin=math.radians(12.5)))["singularity_margin_deg"]
+        == 12.5
+    )  # a float, as given: not 12
+    got = design_report(make_design(singularity_margin=math.radians(12.3456789012)))
+    assert got["singularity_margin_deg"] == 12.345678901
+
+
+def test_a_pose_along_axis_1_needs_no_angle_between_the_first_and_last_axes():
+    # The pose's arm direction (axis 3 at home, e_x) turned onto axis 1 of unequal links
+    # 72 / 79 deg (the reference axes): it needs 0 deg between axes 1 and 3, below the links'
+    # band of 7 to 151 deg. The dot product of the two unit vectors rounds to just above 1
+    # here; the batch's warning (reach_needs) words it as the single report does.
+    from yanarm_core.report.batch import batch_report
+
+    w1 = reference.axes(math.radians(72.0), math.radians(79.0))[0]
+    u = np.cross(w1, [0.0, 0.0, 1.0])
+    u /= np.linalg.norm(u)
+    R = np.stack([w1, u, np.cross(w1, u)], axis=1)
+    spec = design_spec_from_json({"poses": [{"name": "along axis 1", "rotation": R.tolist()}]})
+    design = {"alpha1_deg": 72.0, "alpha2_deg": 79.0}
+    (got,) = [
+        w for w in batch_report(spec, [design])["designs"][0]["warnings"] if w["pose"] is not None
+    ]
+    assert got["code"] == "unreachable"
+    assert "it needs 0.0 deg between the first and last joint axes" in got["message"]
+    assert "from 7.0 deg to 151.0 deg" in got["message"]
+    one = design_report(design_spec_from_json(design, base=spec))
+    assert [w for w in one["warnings"] if w["pose"] is not None] == [got]
