@@ -41,6 +41,8 @@ import zstandard
 from app.viewer import Explorer, SharedDesign
 from app.viewer.compute import DesignComputer
 from yanarm_core.body.clearance import clearance_field
+from yanarm_core.body.inside_kernel import warm_inside
+from yanarm_core.body.kernels import warm_kernels
 from yanarm_core.body.model import default_body
 from yanarm_core.design.evaluate import evaluate_design
 from yanarm_core.design.spec import default_design
@@ -150,6 +152,10 @@ def main() -> None:
 
     body = default_body()
     field = clearance_field(body)
+    # The compiled kernels loaded up front, as `yanarm serve` does before it listens (without
+    # them the explorer runs the NumPy paths; the first call would compile).
+    warm_kernels()
+    warm_inside()
     spec0 = default_design()
     alphas = drag_alphas(args.events)
 

@@ -2,8 +2,8 @@
 
 Every number comes from ``yanarm_core`` (issue 4: the GUI and the API must never disagree):
 ``evaluate_design`` for the IK and AR_op, ``sweep_alpha`` for the curve, ``design_coverage``
-for the ADL region, ``mechanism_geometry``/``tube_mesh`` for the drawing, ``design_clearance`` for JL,
-``forward_kinematics`` for the upper arm. The readout is formatted from the same JSON reports
+for the ADL region, ``drawing_geometry`` (``mechanism_geometry`` compiled) and ``tube_mesh``
+for the drawing, ``design_clearance`` for JL, ``forward_kinematics`` for the upper arm. The readout is formatted from the same JSON reports
 (``yanarm_core.report``) the HTTP API returns. Results that only depend on part of the input
 are cached on that part, so dragging alpha does not redo the alpha sweep (it depends on the
 poses, the options and the mount only). Both link angles (``spec.link_angles``: alpha1, and
@@ -26,7 +26,8 @@ from numpy.typing import NDArray
 
 from yanarm_core import report
 from yanarm_core.body.clearance import design_clearance
-from yanarm_core.body.geometry import MechanismGeometry, mechanism_geometry, tube_mesh
+from yanarm_core.body.drawing_kernel import drawing_geometry
+from yanarm_core.body.geometry import MechanismGeometry, tube_mesh
 from yanarm_core.body.model import BodyModel
 from yanarm_core.design.coverage import design_coverage
 from yanarm_core.design.evaluate import DesignEvaluation, evaluate_spec
@@ -248,14 +249,13 @@ class DesignComputer:
         # An infeasible design has no intervals: draw the mechanism at theta only.
         draw_iv = intervals if intervals is not None else np.stack([theta, theta], axis=-1)
         # The swept samples of the geometry are not drawn (JL samples its own): none.
-        geometry = mechanism_geometry(
+        geometry = drawing_geometry(
             spec.alpha,
             draw_iv,
             alpha2=spec.alpha2,
             beta1=spec.beta1,
             beta2=spec.beta2,
             theta=theta,
-            samples=None,
         )
         link1 = tube_mesh(geometry.link1_j, geometry.tube_radius)
         link2 = tube_mesh(geometry.link2_j, geometry.tube_radius)

@@ -31,7 +31,7 @@ from yanarm_core.targets.motion_files import motion_from_bytes
 from yanarm_core.targets.motions import TASK_NAMES, Motion, task_motion
 
 from .state import SharedDesign
-from .worker import LatestValueWorker
+from .worker import SECONDARY_DEBOUNCE_S, LatestValueWorker
 
 MOTION_TAB_LABEL = "Motion"
 TASK_LABEL = "task (synthetic)"
@@ -273,6 +273,10 @@ class MotionTab:
     # ------------------------------------------------------------------ worker
 
     def _analyse(self, _submitted: float) -> None:
+        """Worker thread: the motion analysed on the newest design and the built-in tasks'
+        table, once the design (or motion) has stopped changing for ``SECONDARY_DEBOUNCE_S``."""
+        if self._worker.wait_pending(SECONDARY_DEBOUNCE_S):
+            return  # still changing: analysed when it pauses
         spec = self.shared.get()
         with self._lock:
             motion = self._motion

@@ -36,7 +36,7 @@ from yanarm_core.targets.motions import Motion
 from yanarm_core.targets.poses import PRESETS, REGIONS, named_pose_set
 
 from .state import SharedDesign
-from .worker import LatestValueWorker
+from .worker import SECONDARY_DEBOUNCE_S, LatestValueWorker
 
 #: Labels (stable hooks for the browser tests and app/viewer/README.md).
 ROM_TAB_LABEL = "ROM"
@@ -217,7 +217,10 @@ class RomTab:
             self._echo = False
 
     def _render(self, spec: DesignSpec) -> None:
-        """Worker thread: the map of the newest design, then the image, caption and cap."""
+        """Worker thread: the map of the newest design, then the image, caption and cap, once
+        the design has stopped changing for ``SECONDARY_DEBOUNCE_S``."""
+        if self._worker.wait_pending(SECONDARY_DEBOUNCE_S):
+            return  # still changing: the newest design is drawn when it pauses
         spec = self.shared.get()  # newest, even if an older one was queued
         targets = named_pose_set(self.targets.value, axial=spec.axial)
         try:

@@ -19,6 +19,12 @@ T = TypeVar("T")
 _NOTHING = object()
 
 
+#: How long a secondary view (the ROM and Motion tabs) waits for the design to stop changing
+#: before it computes (s): during a slider drag (about 20 events/s) their maps would take
+#: the cores from the explorer's scene, whose slider-to-scene latency is the one that counts.
+SECONDARY_DEBOUNCE_S = 0.15
+
+
 class LatestValueWorker(Generic[T]):
     """Run ``compute(value)`` on one daemon thread for the latest submitted value.
 

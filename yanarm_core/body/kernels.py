@@ -441,7 +441,11 @@ def mount_minima(alpha1, alpha2, w, lo, width, n1, n2, nl, r1, r2, values, origi
 
 def warm_kernels() -> None:
     """Load (or compile) every kernel now, on tiny inputs, so no user request pays for it:
-    these and the small-N evaluation's (:func:`~yanarm_core.design.small_n.warm_small_n`)."""
+    these, the explorer's drawing (:func:`~.drawing_kernel.warm_drawing`) and the small-N
+    evaluation's (:func:`~yanarm_core.design.small_n.warm_small_n`)."""
+    from .drawing_kernel import warm_drawing
+
+    warm_drawing()
     values = np.zeros((2, 2, 2), np.float32)
     origin = np.zeros(3)
     w = np.eye(3)
