@@ -22,14 +22,13 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike
 
-from ..validation import check_finite
 from .geometry import (
     DEFAULT_LINK_RADII_M,
     DEFAULT_TUBE_RADIUS_M,
     DRAW_SAMPLES,
     MechanismGeometry,
     check_design_arguments,
-    check_samples,
+    check_drawing,
     grid_faces,
 )
 
@@ -113,10 +112,7 @@ def drawing_geometry(
     a, a2, iv, b1, b2, radii, tube = check_design_arguments(
         alpha, intervals, alpha2, beta1, beta2, link_radii, tube_radius
     )
-    k = check_samples((draw_samples, draw_samples, draw_samples))[0]
-    th = iv.mean(axis=-1) if theta is None else check_finite("theta", theta)
-    if th.shape != (3,):
-        raise ValueError(f"theta: expected three joint angles, got shape {th.shape}")
+    k, th = check_drawing(iv, theta, draw_samples)
     lo = np.ascontiguousarray(iv[:, 0])
     width = iv[:, 1] - iv[:, 0]
     axes, link1, link2, p2, patch = drawing_points(

@@ -273,6 +273,16 @@ def grid_faces(rows: int, cols: int) -> Array:
     return np.concatenate([np.column_stack([a, d, b]), np.column_stack([b, d, e])])
 
 
+def check_drawing(iv: Array, theta: ArrayLike | None, draw_samples: int) -> tuple[int, Array]:
+    """The points per drawn line and the ``(3,)`` joint angles drawn (default: the midpoints
+    of the checked intervals ``iv``), checked."""
+    k = check_samples((draw_samples, draw_samples, draw_samples))[0]
+    th = iv.mean(axis=-1) if theta is None else check_finite("theta", theta)
+    if th.shape != (3,):
+        raise ValueError(f"theta: expected three joint angles, got shape {th.shape}")
+    return k, th
+
+
 def mechanism_geometry(
     alpha: float,
     intervals: ArrayLike,
@@ -304,10 +314,7 @@ def mechanism_geometry(
         alpha, intervals, alpha2, beta1, beta2, link_radii, tube_radius
     )
     samples = None if samples is None else check_samples(samples)
-    k = check_samples((draw_samples, draw_samples, draw_samples))[0]
-    th = iv.mean(axis=-1) if theta is None else check_finite("theta", theta)
-    if th.shape != (3,):
-        raise ValueError(f"theta: expected three joint angles, got shape {th.shape}")
+    k, th = check_drawing(iv, theta, draw_samples)
 
     u = _unit(k)
     t1 = iv[0, 0] + (iv[0, 1] - iv[0, 0]) * u
