@@ -285,3 +285,8 @@ def test_task_table_with_a_body_has_each_tasks_smallest_jl(sdf_cache_dir):
     assert [r["task"] for r in got["tasks"]] == list(TASK_NAMES)
     for row in got["tasks"]:
         assert isinstance(row["min_jl_m"], float) and -0.3 < row["min_jl_m"] < 0.3, row
+
+
+def test_motion_duration_is_from_its_first_to_its_last_frame():
+    later = Motion("later", np.array([1.0, 1.25, 1.5]), _motion().rotations_j, "t")
+    assert motion_to_json(default_design(), later, _analysis())["motion"]["duration_s"] == 0.5

@@ -15,10 +15,15 @@ from yanarm_core.design.limits import check_joint_limits_deg
 from yanarm_core.design.rom import rom_grid, rom_map
 from yanarm_core.report.motion import analyse_spec_motion
 from yanarm_core.report.rom import rom_report
-from yanarm_core.report.rom_overlay import Overlay, overlay_to_json, parse_overlay
+from yanarm_core.report.rom_overlay import (
+    Overlay,
+    check_overlay_count,
+    overlay_to_json,
+    parse_overlay,
+)
 from yanarm_core.targets.motion_files import load_motion_file
 from yanarm_core.targets.motions import Motion, task_motion
-from yanarm_core.targets.poses import pose_records_to_set
+from yanarm_core.targets.poses import PRESETS, REGIONS, named_pose_set, pose_records_to_set
 
 LIMITS_DEG = [[-120, 150], [-170, 40], [100, -100]]
 MARGIN_DEG = 10.0
@@ -296,11 +301,16 @@ def test_parse_overlay_refuses_an_empty_value_and_names_the_tasks(text, message)
 
 
 def test_motion_overlay_tracks_a_motion_of_the_designs_own_unequal_links():
-    # Frames made by the reference chain of unequal links 30 / 100 deg at the design's mount,
-    # far from t2 = +-90 deg: a motion the design follows from start to end, without a branch
-    # switch or a singularity crossing (equal 30 deg links would not reach its first frame).
+    # Frames made by the reference chain of unequal links 30 / 100 deg at the design's mount
+    # (both angles), far from t2 = +-90 deg: a motion the design follows from start to end,
+    # without a branch switch or a singularity crossing (equal 30 deg links would not reach its
+    # first frame, nor would these links at beta2 = 0).
     spec = make_design(
-        alpha=math.radians(30.0), alpha2=math.radians(100.0), joint_limits="none", beta1=0.3
+        alpha=math.radians(30.0),
+        alpha2=math.radians(100.0),
+        joint_limits="none",
+        beta1=0.3,
+        beta2=0.8,
     )
     a1, a2 = spec.link_angles
     theta = np.array([-1.0, -0.4, 0.5]) + np.linspace(0.0, 1.0, 5)[:, None] * [0.2, 0.1, -0.2]
@@ -316,16 +326,50 @@ def test_motion_overlay_tracks_a_motion_of_the_designs_own_unequal_links():
 def test_motion_overlay_starts_on_the_branch_of_the_first_frame_before_a_switch():
     # t2 from -83 to -97 deg between frames 0 and 1 (the reference chain): the motion crosses
     # the singularity there and the tracked branch switches at frame 1; the overlay's start
-    # branch is frame 0's, as the motion analysis labels it.
+    # branch is frame 0's, as the motion analysis labels it. Times in seconds to 6 decimals.
     spec = make_design(joint_limits="none", singularity_margin=0.0)
     theta = np.array([[0.5, -1.45, 0.3], [0.55, -1.7, 0.25], [0.6, -1.8, 0.2], [0.65, -1.9, 0.15]])
     R = np.stack([reference.fk(spec.alpha, th) for th in theta])
-    motion = Motion("across", np.linspace(0.0, 1.0, 4), R, "test")
-    tracked = overlay_to_json(
+    motion = Motion("across", np.array([0.0, 0.1234567, 0.5, 0.75]), R, "test")
+    out = overlay_to_json(
         spec, Overlay("motion:across", motion=motion), np.radians([[-180, 180]] * 3)
-    )["tracked"]
+    )
+    assert out["path"]["t_s"] == [0.0, 0.123457, 0.5, 0.75]
+    tracked = out["tracked"]
     assert tracked["branch_switch_frames"] == [1] and tracked["singularity_crossing_frames"] == [1]
-    assert tracked["follows"] is False and tracked["first_failure"]["frame"] == 1
+    assert tracked["follows"] is False
+    assert (tracked["first_failure"]["frame"], tracked["first_failure"]["t_s"]) == (1, 0.123457)
     a = analyse_spec_motion(spec, motion)
     assert a.branch[0] != a.branch[1]
     assert tracked["start_branch"] == int(a.branch[0])
+
+
+def test_eight_overlays_are_allowed_nine_are_not():
+    check_overlay_count(8)
+    with pytest.raises(ValueError, match="^--overlay: at most 8 overlays, got 9$"):
+        check_overlay_count(9)
+
+
+def test_parse_overlay_refusals_name_the_kinds_and_the_presets():
+    with pytest.raises(ValueError) as kind:
+        parse_overlay("bogus:aaos")  # a colon, but no kind of overlay
+    assert str(kind.value) == (
+        "--overlay: expected preset:NAME, poses:FILE, motion:FILE or task:NAME, got 'bogus:aaos'"
+    )
+    with pytest.raises(ValueError) as preset:
+        parse_overlay("preset:nonsense", name="overlays[0]")
+    names = ", ".join(PRESETS + REGIONS)
+    assert str(preset.value) == f"overlays[0]: preset: expected one of {names}, got 'nonsense'"
+
+
+def test_parse_overlay_of_a_preset_without_an_axial_angle_keeps_axial_zero():
+    got = parse_overlay("preset:aaos").poses
+    np.testing.assert_allclose(np.degrees(got.globe_angles())[:, 2], 0.0, atol=1e-9)
+    np.testing.assert_allclose(got.rotations_j, named_pose_set("aaos").rotations_j, atol=1e-12)
+
+
+def test_parse_overlay_reads_a_file_whose_name_holds_a_colon(tmp_path):
+    path = tmp_path / "needed:1.json"
+    path.write_text(json.dumps({"poses": [{"name": "p", "plane_deg": 30, "elevation_deg": 60}]}))
+    got = parse_overlay(f"poses:{path}")
+    assert got.label == "poses:needed:1.json" and got.poses.names == ("p",)

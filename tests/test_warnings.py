@@ -328,24 +328,40 @@ def test_singularity_margin_reads_back_to_nine_decimals():
     assert got["singularity_margin_deg"] == 12.345678901
 
 
-def test_a_pose_along_axis_1_needs_no_angle_between_the_first_and_last_axes():
-    # The pose's arm direction (axis 3 at home, e_x) turned onto axis 1 of unequal links
-    # 72 / 79 deg (the reference axes): it needs 0 deg between axes 1 and 3, below the links'
-    # band of 7 to 151 deg. The dot product of the two unit vectors rounds to just above 1
-    # here; the batch's warning (reach_needs) words it as the single report does.
+def test_poses_along_axis_1_need_0_and_180_deg_between_the_first_and_last_axes():
+    # Two poses whose arm direction (axis 3 at home, e_x) is turned onto axis 1 of unequal
+    # links 72 / 79 deg (the reference axes) and onto its opposite: they need 0 and 180 deg
+    # between axes 1 and 3, outside the links' band of 7 to 151 deg. The dot product of the
+    # two unit vectors rounds to just beyond +-1 here; the batch's warnings (reach_needs) word
+    # them as the single report does.
     from yanarm_core.report.batch import batch_report
 
     w1 = reference.axes(math.radians(72.0), math.radians(79.0))[0]
     u = np.cross(w1, [0.0, 0.0, 1.0])
     u /= np.linalg.norm(u)
-    R = np.stack([w1, u, np.cross(w1, u)], axis=1)
-    spec = design_spec_from_json({"poses": [{"name": "along axis 1", "rotation": R.tolist()}]})
-    design = {"alpha1_deg": 72.0, "alpha2_deg": 79.0}
-    (got,) = [
-        w for w in batch_report(spec, [design])["designs"][0]["warnings"] if w["pose"] is not None
+    along = np.stack([w1, u, np.cross(w1, u)], axis=1)
+    against = np.stack([-w1, u, np.cross(-w1, u)], axis=1)
+    records = [
+        {"name": "along axis 1", "rotation": along.tolist()},
+        {"name": "against axis 1", "rotation": against.tolist()},
     ]
-    assert got["code"] == "unreachable"
-    assert "it needs 0.0 deg between the first and last joint axes" in got["message"]
-    assert "from 7.0 deg to 151.0 deg" in got["message"]
+    spec = design_spec_from_json({"poses": records})
+    design = {"alpha1_deg": 72.0, "alpha2_deg": 79.0}
+    got = [w for w in batch_report(spec, [design])["designs"][0]["warnings"] if w["pose"]]
+    assert [w["code"] for w in got] == ["unreachable", "unreachable"]
+    for w, need in zip(got, ("0.0", "180.0"), strict=True):
+        assert f"it needs {need} deg between the first and last joint axes" in w["message"]
+        assert "from 7.0 deg to 151.0 deg" in w["message"]
     one = design_report(design_spec_from_json(design, base=spec))
-    assert [w for w in one["warnings"] if w["pose"] is not None] == [got]
+    assert [w for w in one["warnings"] if w["pose"]] == got
+
+
+def test_a_fragile_design_of_unequal_links_names_both_angles_of_its_worst_neighbour():
+    # The window moves both angles together: the neighbour 74 + s, 83 + s deg (s from the
+    # report's own fragility), not one angle.
+    one = design_report(design_spec_from_json({"alpha1_deg": 74.0, "alpha2_deg": 83.0}))
+    f = one["fragility"]
+    assert f["fragile"] and f["worst_ar_op_deg"] is not None
+    s = f["worst_alpha_deg"] - 74.0
+    (msg,) = [w["message"] for w in one["warnings"] if w["code"] == "fragile_optimum"]
+    assert f"at alpha1 {74.0 + s:.2f} deg, alpha2 {83.0 + s:.2f} deg)" in msg
