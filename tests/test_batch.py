@@ -357,10 +357,10 @@ def test_batch_report_in_process_keys_warnings_and_body(sdf_cache_dir):
 
     body = default_body()
     field = clearance_field(body, cache_dir=sdf_cache_dir)
-    spec = default_design().replace(spread="var", mode="consistent")
+    spec = default_design().replace(spread="var", mode="consistent", range_measure="circular")
     designs = [{"alpha_deg": 72.0}, {"alpha1_deg": 60.0, "alpha2_deg": 80.0, "beta1_deg": -90.0}]
     got = batch_report(spec, designs, body=body, field=field)
-    assert got["spread"] == "var" and got["mode"] == "consistent"
+    assert (got["spread"], got["mode"], got["range_measure"]) == ("var", "consistent", "circular")
     assert got["body"] == body_to_json(body)
     for design, entry in zip(designs, got["designs"], strict=True):
         one = design_report(design_spec_from_json(design, base=spec), body=body, field=field)
@@ -440,6 +440,16 @@ def test_batch_jl_needs_the_body_and_its_field(sdf_cache_dir):
     assert len(got["designs"]) == 2101 and "body" not in got
     assert all("jl_m" not in d and "jl_link" not in d for d in got["designs"])
     assert got["designs"][0]["best"] is not None
+    # A body without its field: no JL and no body either.
+    alone = batch_report(spec, [{"alpha_deg": 72.0}], body=default_body())
+    assert "body" not in alone and "jl_m" not in alone["designs"][0]
+    # Both: the JL of each design counts, with the one fragility window of the warnings.
+    with pytest.raises(ValueError) as over:
+        batch_report(spec, [{"alpha_deg": 72.0}] * 2101, body=default_body(), field=field)
+    assert str(over.value).startswith(
+        "work budget: 2,101 designs x (1 poses + 2,000 for the JL of each) + 1 distinct designs "
+        f"x 41 alphas of the fragility window x 1 poses = {2101 * 2001 + 41:,} units of work"
+    )
 
 
 def test_batch_budget_refusal_counts_the_fragility_windows_only_with_warnings():
@@ -457,6 +467,14 @@ def test_batch_budget_refusal_counts_the_fragility_windows_only_with_warnings():
         "work budget: 14,001 designs x (300 poses) + 1 distinct designs x 41 alphas of the "
         f"fragility window x 300 poses = {14001 * 300 + 41 * 300:,} units of work"
     )
+    # 500 poses: the fragility check of the warnings still runs, so its window counts.
+    at_limit = design_spec_from_json({"poses": distinct_poses(500), "mode": "consistent"})
+    with pytest.raises(ValueError) as edge:
+        batch_report(at_limit, designs[:8401])
+    assert (
+        f"+ 1 distinct designs x 41 alphas of the fragility window x 500 poses = {8401 * 500 + 41 * 500:,}"
+        in str(edge.value)
+    )
     for options in ({"warnings": False}, {}):
         if not options:  # 501 poses: no fragility check of the warnings, so no window
             spec = design_spec_from_json({"poses": distinct_poses(501), "mode": "consistent"})
@@ -466,3 +484,47 @@ def test_batch_budget_refusal_counts_the_fragility_windows_only_with_warnings():
             batch_report(spec, designs, **options)
         want = f"work budget: {len(designs):,} designs x ({n} poses) = {len(designs) * n:,} units"
         assert str(off.value).startswith(want), options
+
+
+def test_batch_refuses_a_mount_angle_out_of_range_naming_it():
+    from yanarm_core.design.spec import default_design
+    from yanarm_core.report.batch import batch_report
+
+    spec = default_design()
+    with pytest.raises(ValueError, match=r"^beta1: expected an angle in \[-90, 90\] deg, got 100"):
+        batch_report(spec, [{"alpha_deg": 72.0}, {"alpha_deg": 72.0, "beta1_deg": 100.0}])
+    with pytest.raises(ValueError, match=r"^beta2: expected an angle in \[-90, 90\] deg, got -95"):
+        batch_report(spec, [{"alpha_deg": 72.0, "beta2_deg": -95.0}])
+
+
+def test_batch_designs_at_their_own_mounts_are_their_single_reports():
+    # An infeasible design at beta2 = 30 deg (its feasible alpha range is that mount's, not
+    # beta2 = 0's) and unequal links whose alpha1 equals their beta1 (60 deg).
+    from yanarm_core.design.spec import default_design, design_spec_from_json
+    from yanarm_core.report.batch import batch_report
+    from yanarm_core.report.design_report import design_report
+
+    spec = default_design()
+    for design in (
+        {"alpha_deg": 20.0, "beta2_deg": 30.0},
+        {"alpha1_deg": 60.0, "alpha2_deg": 80.0, "beta1_deg": 60.0},
+    ):
+        (entry,) = batch_report(spec, [design])["designs"]
+        one = design_report(design_spec_from_json(design, base=spec))
+        assert same_numbers(entry["best"], one["best"]) and entry["warnings"] == one["warnings"]
+
+
+@pytest.mark.parametrize("n_poses", [500, 501])
+def test_batch_measures_fragility_up_to_500_poses_as_the_single_report(n_poses):
+    # alpha 47.5 deg is 0.75 deg above the smallest feasible alpha of these poses (46.75 deg):
+    # fragile where the window is measured (up to 500 poses), not beyond.
+    from yanarm_core.design.spec import design_spec_from_json
+    from yanarm_core.report.batch import batch_report
+    from yanarm_core.report.design_report import design_report
+
+    spec = design_spec_from_json({"poses": distinct_poses(n_poses), "mode": "consistent"})
+    design = {"alpha_deg": 47.5}
+    (entry,) = batch_report(spec, [design])["designs"]
+    one = design_report(design_spec_from_json(design, base=spec))
+    assert entry["warnings"] == one["warnings"]
+    assert ("fragile_optimum" in {w["code"] for w in entry["warnings"]}) is (n_poses == 500)

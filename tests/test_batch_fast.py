@@ -157,6 +157,10 @@ def test_non_finite_numbers_are_still_a_bug_not_an_answer() -> None:
     with pytest.raises(RuntimeError) as bug:
         batch_to_json(type(batch)(**{**batch.__dict__, "best": broken}), poses=SPEC.poses)
     assert str(bug.value) == "report holds a non-finite number: a design's angle, AR_op or JL"
+    for column in ("alpha", "alpha2", "beta1", "beta2"):  # the angles are columns too
+        angles = {column: np.array([np.nan, getattr(batch, column)[1]])}
+        with pytest.raises(RuntimeError, match="non-finite"):
+            batch_to_json(type(batch)(**{**batch.__dict__, **angles}), poses=SPEC.poses)
     report = batch_report(SPEC, [{"alpha_deg": 72.0}], warnings=False)
     report["poses"][0]["plane_deg"] = math.inf  # outside the checked columns
     with pytest.raises(RuntimeError, match="non-finite"):
