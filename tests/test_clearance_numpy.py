@@ -92,7 +92,9 @@ def test_the_default_design_has_the_compiled_jl(fields):
     )
 
 
-def test_inside_test_agrees_with_embree_near_and_far_from_the_surface(fields):
+def test_inside_test_agrees_with_the_compiled_one_near_and_far_from_the_surface(fields):
+    """The one-shot NumPy inside test against the server's compiled kernel (which equals
+    embree: tests/test_inside_kernel.py)."""
     field, array_field = fields
     rng = np.random.default_rng(3)
     p = rng.uniform(-0.25, 0.25, (60_000, 3))
