@@ -97,6 +97,62 @@ def test_unrefined_jl_is_the_grid_minimum_over_the_samples(body_field):
     assert c.jl_m == pytest.approx(d.min() - TUBE, abs=1e-12)
 
 
+#: Designs whose links reach into the body (alpha, (beta1, beta2) in deg, aaos intervals), and
+#: whether their smallest sample lies within a grid spacing of the surface (they graze it:
+#: the exact sign decides JL) or deeper inside. Found by scanning mounts.
+COLLIDING = [
+    (56, (-90, -10), True),  # link 2 just inside
+    (64, (-90, 40), True),  # link 1 just inside
+    (72, (-90, 40), True),  # link 1 just outside
+    (72, (-70, -30), True),
+    (64, (-10, -20), True),
+    (64, (20, 40), True),
+    (60, (0, 0), False),  # deep inside
+    (96, (0, 0), False),
+]
+
+
+@pytest.mark.parametrize(("alpha_deg", "mount_deg", "grazing"), COLLIDING)
+def test_unrefined_jl_of_a_colliding_design_is_every_samples_minimum(
+    body_field, alpha_deg, mount_deg, grazing
+):
+    """Links passing through the body: the unrefined JL is the smallest signed distance over
+    all samples, the grid's value with the sign of trimesh's inside test within a grid
+    spacing of the surface (where the grid's sign may be wrong), at that sample, on its link."""
+    from scipy.ndimage import map_coordinates
+
+    from yanarm_core.body.geometry import DEFAULT_SAMPLES
+
+    a, (b1, b2) = np.radians(alpha_deg), np.radians(mount_deg)
+    iv = evaluate_design(a, preset_pose_set("aaos"), beta1=b1, beta2=b2).best.intervals
+    c = design_clearance(a, iv, beta1=b1, beta2=b2, field=body_field, refine=False)
+    g = body_field.grid
+    pts = to_j(swept_points_s(a, iv), b1, b2)  # link 1 over (t1, s), link 2 over (t1, t2, s)
+    d = map_coordinates(
+        g.values.astype(float), ((pts - g.origin) / g.spacing).T, order=1, mode="nearest"
+    )
+    near = np.abs(d) < g.spacing
+    inside = body_field.mesh.contains(pts[near])  # trimesh's ray test, not the kernel
+    d[near] = np.where(inside, -1.0, 1.0) * np.abs(d[near])
+    assert near.any()  # the case: samples within a spacing of the surface
+    assert bool(near[np.argmin(d)]) == grazing
+    assert c.jl_m == pytest.approx(d.min() - TUBE, abs=1e-6)
+    # The reported sample is a smallest one, on its link.
+    n1, n2, nl = DEFAULT_SAMPLES
+    m1 = n1 * nl
+    u = (np.asarray(c.params) - [iv[0, 0], iv[1, 0], 0.0]) / [
+        iv[0, 1] - iv[0, 0],
+        iv[1, 1] - iv[1, 0],
+        1.0,
+    ]
+    i1, i2, s = (int(round(x)) for x in u * (np.array([n1, n2, nl]) - 1))
+    at = i1 * nl + s if c.link == "link1" else m1 + (i1 * n2 + i2) * nl + s
+    assert d[at] == pytest.approx(d.min(), abs=1e-6)
+    assert (c.link == "link1") == (int(np.argmin(d)) < m1) or d[:m1].min() == pytest.approx(
+        d[m1:].min(), abs=1e-9
+    )
+
+
 def test_batched_jl_equals_one_design_at_a_time(body_field):
     rng = np.random.default_rng(5)
     lo = rng.uniform(-np.pi, np.pi, (5, 3))
