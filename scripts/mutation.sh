@@ -1,7 +1,7 @@
 #!/bin/sh
 # Mutation testing (mutmut, configured in pyproject.toml [tool.mutmut]) of the mutated modules
-# (kinematics, the angle indicator, the body clearance, the reports) a change touched, then the
-# table docs/TESTING.md keeps. Not part of CI: slow.
+# (kinematics, the angle indicator, the body clearance, the reports, the HTTP API) a change
+# touched, then the table docs/TESTING.md keeps. Not part of CI: slow.
 #
 #   scripts/mutation.sh            those modules changed against main (committed and not)
 #   scripts/mutation.sh BASE       those modules changed against another branch or commit
@@ -17,7 +17,7 @@ MUTMUT=${MUTMUT:-mutmut}  # the command, not `python -m mutmut` (mutmut advises 
 CHILDREN=${MUTMUT_CHILDREN:-1}
 
 # The files pyproject.toml's only_mutate names (mutmut mutates no other).
-MUTATED='^yanarm_core/(kinematics/[^/]*|design/indicator|body/clearance|report/[^/]*)\.py$'
+MUTATED='^(yanarm_core/(kinematics/[^/]*|design/indicator|body/clearance|report/[^/]*)|app/api/[^/]*)\.py$'
 if [ "${1:-}" = "--all" ]; then
     modules=$(git ls-files 'yanarm_core/*.py' | grep -E "$MUTATED" | grep -v '__init__\.py$')
 else
