@@ -139,3 +139,33 @@ def test_compiled_path_is_safe_from_many_threads(compiled_ik, monkeypatch):
     for t in threads:
         t.join()
     assert len(results) == 4 and all(np.array_equal(r, want) for r in results)
+
+
+def test_link_angles_broadcast_against_each_other_and_the_poses():
+    """alpha per design with one alpha2, and one alpha with alpha2 per pose over more poses
+    than a chunk: each result is that of its own pair of link angles, one at a time."""
+    rng = np.random.default_rng(7)
+    a = np.radians([60.0, 75.0, 95.0])
+    theta = rng.uniform(-np.pi, np.pi, (3, 3))
+    R = forward_kinematics(a, theta, alpha2=np.radians(80.0)).rotation_j
+    got = solve_ik(a, R, alpha2=np.radians(80.0))
+    assert got.theta.shape == (3, 2, 3)
+    for k in range(3):
+        one = solve_ik(float(a[k]), R[k], alpha2=np.radians(80.0))
+        assert np.array_equal(got.theta[k], one.theta)
+    # One pose for three link angles: the batch comes from alpha alone.
+    got = solve_ik(a, R[0], alpha2=np.radians(80.0))
+    assert got.theta.shape == (3, 2, 3) and got.reachable.shape == (3,)
+    for k in range(3):
+        assert np.array_equal(
+            got.theta[k], solve_ik(float(a[k]), R[0], alpha2=np.radians(80.0)).theta
+        )
+    n = IK_CHUNK + 5
+    a2 = rng.uniform(0.6, 2.4, n)
+    theta = rng.uniform(-np.pi, np.pi, (n, 3))
+    R = forward_kinematics(1.2, theta, alpha2=a2).rotation_j
+    got = solve_ik(1.2, R, alpha2=a2)
+    for k in (0, 1, IK_CHUNK - 1, IK_CHUNK, n - 1):
+        one = solve_ik(1.2, R[k], alpha2=float(a2[k]))
+        assert np.array_equal(got.theta[k], one.theta)
+        assert bool(got.reachable[k]) == bool(one.reachable)
