@@ -67,7 +67,10 @@ def test_a_second_signal_exits_at_once(sdf_cache_dir):
     # runs it between bytecodes): send the second once the first has been handled.
     assert serve.wait_for_stderr(STOPPING_MESSAGE), "the first SIGINT was not acknowledged"
     serve.proc.send_signal(signal.SIGINT)
-    code, _, err = serve.stop(timeout=30)
+    # It ends by itself; `stop` sends SIGTERM to a process still running, and a SIGTERM that
+    # arrived before the exit was handled as the second signal instead (exit 143).
+    serve.proc.wait(timeout=30)
+    code, _, err = serve.stop()
     assert code == 128 + signal.SIGINT, err
     assert "second signal" in err and "Traceback" not in err
 
