@@ -356,12 +356,11 @@ def _json_request(host: str, body: dict) -> bytes:
     return head.encode() + data
 
 
-def _served_seconds(url: str, bodies: list[dict], repeat: int = 1) -> list[float]:
-    """Seconds of each request of ``bodies`` (``repeat`` rounds, after one warm-up request)
-    on one keep-alive connection to the server at ``url``: raw HTTP/1.1 from this process,
-    the server in its own (a client library in the server's process would share its GIL)."""
+def _exchange_seconds(url: str, raws: list[bytes], repeat: int = 1) -> list[float]:
+    """Seconds of each raw HTTP/1.1 request of ``raws`` (``repeat`` rounds, after one warm-up
+    request) on one keep-alive connection to the server at ``url``, from this process (the
+    server in its own: a client library in the server's process would share its GIL)."""
     parts = urlsplit(url)
-    raws = [_json_request(parts.netloc, b) for b in bodies]
 
     async def run() -> list[float]:
         reader, writer = await asyncio.open_connection(parts.hostname, parts.port)
@@ -381,25 +380,16 @@ def _served_seconds(url: str, bodies: list[dict], repeat: int = 1) -> list[float
     return asyncio.run(run())
 
 
+def _served_seconds(url: str, bodies: list[dict], repeat: int = 1) -> list[float]:
+    """:func:`_exchange_seconds` of a ``POST /api/evaluate`` of each of ``bodies``."""
+    host = urlsplit(url).netloc
+    return _exchange_seconds(url, [_json_request(host, b) for b in bodies], repeat)
+
+
 def _served_get_seconds(url: str, path: str, n: int = 301) -> list[float]:
-    """Seconds of ``n`` raw keep-alive ``GET path`` requests to the server at ``url``."""
-    parts = urlsplit(url)
-    raw = f"GET {path} HTTP/1.1\r\nHost: {parts.netloc}\r\n\r\n".encode()
-
-    async def run() -> list[float]:
-        reader, writer = await asyncio.open_connection(parts.hostname, parts.port)
-        try:
-            assert await http_exchange(reader, writer, raw) == 200
-            times = []
-            for _ in range(n):
-                t0 = time.perf_counter()
-                assert await http_exchange(reader, writer, raw) == 200
-                times.append(time.perf_counter() - t0)
-            return times
-        finally:
-            writer.close()
-
-    return asyncio.run(run())
+    """:func:`_exchange_seconds` of ``n`` ``GET path`` requests."""
+    raw = f"GET {path} HTTP/1.1\r\nHost: {urlsplit(url).netloc}\r\n\r\n".encode()
+    return _exchange_seconds(url, [raw] * n)
 
 
 @contextlib.contextmanager
