@@ -245,3 +245,18 @@ def test_chunked_large_batches_equal_small_ones(monkeypatch):
 def test_bad_link_angle_and_mount_are_refused_by_name(kwargs, message):
     with pytest.raises(ValueError, match=message):
         solve_ik(math.radians(72.0), np.eye(3), **kwargs)
+
+
+def test_poses_with_no_mount_given_are_in_the_papers_frame():
+    """``rotations_in_s``: S = J when no mount is given (the paper's case); one mount angle
+    given leaves the other at 0 (R_JS = Rz(beta1) Rx(beta2), CONVENTIONS: mounting)."""
+    from scipy.spatial.transform import Rotation
+
+    from yanarm_core.kinematics.ik import rotations_in_s
+
+    R = Rotation.random(5, random_state=11).as_matrix()
+    np.testing.assert_array_equal(rotations_in_s(R), R)
+    Rz = Rotation.from_euler("z", 0.4).as_matrix()
+    Rx = Rotation.from_euler("x", -0.3).as_matrix()
+    np.testing.assert_allclose(rotations_in_s(R, 0.4), Rz.T @ R, atol=1e-15)
+    np.testing.assert_allclose(rotations_in_s(R, beta2=-0.3), Rx.T @ R, atol=1e-15)

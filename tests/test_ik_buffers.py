@@ -169,3 +169,37 @@ def test_link_angles_broadcast_against_each_other_and_the_poses():
         one = solve_ik(1.2, R[k], alpha2=float(a2[k]))
         assert np.array_equal(got.theta[k], one.theta)
         assert bool(got.reachable[k]) == bool(one.reachable)
+
+
+def test_chunked_batches_answer_reachable_as_booleans():
+    # more poses than a chunk, one link angle (the buffered path) or one per pose (the
+    # chunked closed form): reach is a boolean mask, as for a small batch (a float 0/1 array
+    # compares equal to it but cannot index the joint angles)
+    n = IK_CHUNK + 5
+    theta = np.random.default_rng(3).uniform(-np.pi, np.pi, (n, 3))
+    for a in (np.radians(72.0), np.radians(np.linspace(40.0, 120.0, n))):
+        R = forward_kinematics(a, theta).rotation_j
+        big, small = solve_ik(a, R), solve_ik(np.broadcast_to(a, n)[:5], R[:5])
+        assert big.reachable.dtype == small.reachable.dtype == np.bool_
+        assert big.theta[big.reachable].shape == (n, 2, 3)
+
+
+@pytest.mark.parametrize("alpha_deg", [72.0, 110.0])
+def test_the_small_n_loop_keeps_the_closed_forms_signed_zeros(alpha_deg):
+    """The home pose (R = I) gives exact zeros in the joint angles; the small-N loop (plain
+    Python here, the same source numba compiles) computes them with the closed form's signs
+    (``ik._ik_arguments``' ``+ 0.0``), so reports print ``0.0`` where the closed form does and
+    not ``-0.0``."""
+    from yanarm_core.design import small_n
+
+    a = np.radians(alpha_deg)
+    R = np.stack([np.eye(3), np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0])])
+    want, _ = _ik_closed_form(np.asarray(a), R)
+    theta, *_ = small_n.evaluate_small(
+        np.array([a]), R[None], mode="paper", spread="std", range_measure="linear",
+        compiled=False,
+    )  # fmt: skip
+    np.testing.assert_allclose(theta[0], want, atol=1e-12)
+    zeros = want == 0.0
+    assert zeros.sum() >= 3  # the home pose's
+    assert np.array_equal(np.signbit(theta[0][zeros]), np.signbit(want[zeros]))

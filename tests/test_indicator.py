@@ -188,6 +188,10 @@ def test_paper_mode_takes_24_poses_and_refuses_25_by_name():
 
 
 def test_enumeration_is_refused_above_its_reference_size_in_either_mode():
+    # 16 poses is the reference's size (2^16 combinations): enumerated, as branch and bound
+    _, ik16 = random_design(16)
+    enumerated = best_combination(ik16.theta, search="enumerate")
+    assert enumerated.branches.tolist() == best_combination(ik16.theta).branches.tolist()
     _, ik = random_design(17)
     for mode in ("paper", "consistent"):
         with pytest.raises(ValueError, match="poses: enumeration takes at most 16 poses, got 17"):

@@ -82,6 +82,10 @@ def test_mount_rotation_orthonormal_and_paper_frame_at_zero():
     )
     np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-14)
     np.testing.assert_array_equal(mount_rotation(0.0, 0.0), np.eye(3))
+    # no mount given is the paper's frame, J = S, one mount angle given leaves the other at 0
+    np.testing.assert_array_equal(mount_rotation(), np.eye(3))
+    np.testing.assert_allclose(mount_rotation(beta2=0.4), rot_x(0.4), atol=1e-15)
+    np.testing.assert_allclose(mount_rotation(0.4), rot_z(0.4), atol=1e-15)
     ref = Rotation.from_euler("ZX", [b1[0], b2[0]]).as_matrix()  # intrinsic Z then X = Rz @ Rx
     np.testing.assert_allclose(R[0], ref, atol=1e-14)
 

@@ -88,3 +88,76 @@ def test_sp2_on_the_reach_rim_is_one_reachable_solution(alpha_deg):
     for b in range(2):
         got = exp_so3(w1, sol.theta1[b]) @ exp_so3(w2, sol.theta2[b]) @ w3
         np.testing.assert_allclose(got, q, atol=1e-7)
+
+
+# The tolerances are relative to the problem's size, max(1, |p|, |q|) for subproblem 1 and
+# max(1, |p|^2) for gamma^2 of subproblem 2 (tolerances.py: AXIS_DEGENERACY_TOL, REACH_TOL):
+# below unit size they are absolute, above it they grow with the problem, so a problem scaled
+# by 1e6 with the same relative rounding is as solvable as at unit size. The problems below
+# are built by hand with a chosen defect, not from the code's own quantities.
+TOL = 1e-9  # both tolerances' documented value
+
+
+def _sp1_problem(size, height_defect=0.0, radius_defect=0.0):
+    """About z: p at radius `size` and height `size`; q a quarter turn on, its height and
+    radius off by the given defects (absolute)."""
+    w = np.array([0.0, 0.0, 1.0])
+    p = np.array([size, 0.0, size])
+    q = np.array([0.0, size + radius_defect, size + height_defect])
+    return w, p, q
+
+
+@pytest.mark.parametrize("size", [0.25, 1.0])
+def test_sp1_tolerance_is_absolute_below_unit_size(size):
+    for field in ("height_defect", "radius_defect"):
+        assert paden_kahan_1(*_sp1_problem(size, **{field: 0.5 * TOL})).solvable, field
+        assert not paden_kahan_1(*_sp1_problem(size, **{field: 1.5 * TOL})).solvable, field
+
+
+@pytest.mark.parametrize("size", [1e3, 1e6])
+def test_sp1_tolerance_grows_with_the_problem(size):
+    for field in ("height_defect", "radius_defect"):
+        # a relative defect of 1e-12 is rounding at this size: solvable
+        assert paden_kahan_1(*_sp1_problem(size, **{field: 1e-12 * size})).solvable, field
+        # a relative defect of 1e-6 is a different problem
+        assert not paden_kahan_1(*_sp1_problem(size, **{field: 1e-6 * size})).solvable, field
+    r = paden_kahan_1(*_sp1_problem(size))
+    assert r.solvable and np.isclose(r.theta, np.pi / 2)
+
+
+def _sp2_problem(p_norm_sq, gamma_sq, alpha=1.2):
+    """Axes z and (sin alpha, 0, cos alpha); p and q built so that subproblem 2's
+    z = a w1 + b w2 + gamma (w1 x w2) has a = 0.3, b = 0.2 scaled to |p| and the given
+    gamma^2: w2 . p = w2 . z, w1 . q = w1 . z and |p|^2 = |z|^2 (Murray et al. sec. 3.2.2)."""
+    w1 = np.array([0.0, 0.0, 1.0])
+    w2 = np.array([np.sin(alpha), 0.0, np.cos(alpha)])
+    c, s2 = np.cos(alpha), np.sin(alpha) ** 2  # w1 . w2, |w1 x w2|^2
+    k = np.sqrt(p_norm_sq)
+    a, b = 0.3 * k, 0.2 * k
+    z0_sq = a * a + b * b + 2 * a * b * c
+    along_w2, along_w1 = a * c + b, a + b * c
+    n2 = np.array([np.cos(alpha), 0.0, -np.sin(alpha)])  # unit, normal to w2
+    p = along_w2 * w2 + np.sqrt(z0_sq + gamma_sq * s2 - along_w2**2) * n2
+    q = along_w1 * w1 + np.array([1.0, 0.0, 0.0]) * k
+    return w1, w2, p, q
+
+
+@pytest.mark.parametrize("p_norm_sq", [0.25, 1.0])
+def test_sp2_reach_tolerance_is_absolute_below_unit_size(p_norm_sq):
+    assert paden_kahan_2(*_sp2_problem(p_norm_sq, -0.5 * TOL)).reachable
+    assert not paden_kahan_2(*_sp2_problem(p_norm_sq, -1.5 * TOL)).reachable
+    # one solution while gamma is within sqrt(REACH_TOL), two beyond
+    assert paden_kahan_2(*_sp2_problem(p_norm_sq, (0.5 * np.sqrt(TOL)) ** 2)).single
+    assert not paden_kahan_2(*_sp2_problem(p_norm_sq, (2 * np.sqrt(TOL)) ** 2)).single
+
+
+@pytest.mark.parametrize("p_norm_sq", [1e6, 1e12])
+def test_sp2_reach_tolerance_grows_with_the_problem(p_norm_sq):
+    # gamma^2 short of 0 by 1e-13 of |p|^2 is rounding at this size: reachable, one solution
+    r = paden_kahan_2(*_sp2_problem(p_norm_sq, -1e-13 * p_norm_sq))
+    assert r.reachable and r.single
+    assert not paden_kahan_2(*_sp2_problem(p_norm_sq, -1e-6 * p_norm_sq)).reachable
+    # gamma of 1e-6 |p| is within sqrt(REACH_TOL |p|^2) = 3.2e-5 |p|: one solution; 1e-3 |p|: two
+    assert paden_kahan_2(*_sp2_problem(p_norm_sq, 1e-12 * p_norm_sq)).single
+    two = paden_kahan_2(*_sp2_problem(p_norm_sq, 1e-6 * p_norm_sq))
+    assert two.reachable and not two.single
