@@ -247,6 +247,23 @@ def test_evaluate_jl_at_a_mount_is_the_clearance_of_the_mounted_links(
     assert "jl_m" not in without and without["best"] == served["best"]
 
 
+def test_evaluate_jl_at_a_clear_mount_is_the_reference_clearance(
+    api: httpx.Client, obstacle_mesh
+) -> None:
+    """At the mount (-20, 30) deg the default design clears the body by about 20 mm: the
+    served JL equals the clearance of the reference links at that mount, from trimesh alone.
+    With one mount angle left out the links lie elsewhere (about 1 mm or 59 mm clear)."""
+    from .jl_check import reference_jl
+
+    design = {"alpha_deg": 72, "beta1_deg": -20, "beta2_deg": 30, "preset": "aaos"}
+    served = _post(api, "/api/evaluate", design)
+    iv = np.radians(_reference_intervals_deg(served, 72, -20, 30))
+    want = reference_jl(math.radians(72), iv, math.radians(-20), math.radians(30), obstacle_mesh)
+    assert 0.01 < want < 0.03
+    assert served["jl_m"] == pytest.approx(want, abs=1e-3)
+    check_jl_report(served, 72, -20, 30, obstacle_mesh)
+
+
 def test_evaluate_with_no_options_is_the_default_design(api: httpx.Client) -> None:
     explicit = {"alpha_deg": 72, "beta1_deg": 0, "beta2_deg": 0, "preset": "aaos", "axial_deg": 0}
     assert _post(api, "/api/evaluate", {}) == _post(api, "/api/evaluate", explicit)
