@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import trimesh
 from scipy.optimize import least_squares
+from scipy.spatial.transform import Rotation
 
 from tests import reference as ref
 from yanarm_core import forward_kinematics, mechanism_axes, solve_ik
@@ -178,9 +179,10 @@ def test_reach_band_is_the_range_of_angle_w1_w3_over_t2():
         a1, a2 = random_pair()
         w1, w2, w3 = ref.axes(a1, a2)
         t2 = np.linspace(-np.pi, np.pi, 20001)
-        phis = [angle(w1, ref.rot(w2, t) @ w3) for t in t2]
-        assert min(phis) == pytest.approx(abs(a1 - a2), abs=1e-6)
-        assert max(phis) == pytest.approx(min(a1 + a2, 2 * np.pi - a1 - a2), abs=1e-6)
+        w3s = Rotation.from_rotvec(t2[:, None] * w2).apply(w3)  # scipy, all t2 at once
+        phis = np.arccos(np.clip(w3s @ w1, -1.0, 1.0))
+        assert phis.min() == pytest.approx(abs(a1 - a2), abs=1e-6)
+        assert phis.max() == pytest.approx(min(a1 + a2, 2 * np.pi - a1 - a2), abs=1e-6)
 
 
 def test_equal_links_keep_todays_results_bit_for_bit():
