@@ -144,6 +144,19 @@ def test_options_and_wrong_methods_list_every_method_of_the_path(api):
     assert api.options("/api/nothing").status_code == 404
 
 
+def test_head_is_the_get_without_its_body_through_uvicorn(api):
+    # RFC 9110 sec. 9.1: a general-purpose server takes HEAD wherever it takes GET
+    for path in ("/api/health", "/api/design", "/openapi.json"):
+        get, head = api.get(path), api.head(path)
+        assert head.status_code == get.status_code == 200, path
+        assert head.content == b"", path
+        assert head.headers["content-type"] == get.headers["content-type"], path
+        assert int(head.headers["content-length"]) == len(get.content), path
+    assert "HEAD" in api.options("/api/design").headers["allow"]
+    assert api.head("/api/evaluate").status_code == 405  # POST only
+    assert api.get("/api/health").json()["status"] == "ok"  # the connection still serves
+
+
 class _Records(logging.Handler):
     def __init__(self) -> None:
         super().__init__(logging.DEBUG)

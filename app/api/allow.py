@@ -5,6 +5,10 @@ Starlette answers with the methods of the first route whose path matches, so
 ``OPTIONS /api/design`` said ``GET`` although ``PUT`` exists too. Here the ``Allow`` header is
 the union over every route of the path: ``OPTIONS`` is 204 with it, any other method the
 path does not have is 405 with it, in the API's error shape.
+
+FastAPI's GET routes do not take ``HEAD``, which every general-purpose server must
+(RFC 9110 sec. 9.1): a ``HEAD`` of a path with a ``GET`` route is that ``GET``, its status
+and headers (``Content-Length`` too, sec. 9.3.2) without its body.
 """
 
 from __future__ import annotations
@@ -12,7 +16,7 @@ from __future__ import annotations
 from fastapi import FastAPI
 from fastapi.responses import JSONResponse, Response
 from starlette.routing import Match
-from starlette.types import ASGIApp, Receive, Scope, Send
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from .errors import error_body
 
@@ -52,12 +56,17 @@ class AllowedMethods:
         if scope["type"] != "http" or self._matches(scope, scope["method"]):
             await self.app(scope, receive, send)
             return
+        if scope["method"] == "HEAD" and self._matches(scope, "GET"):
+            await self.app({**scope, "method": "GET"}, receive, _without_body(send))
+            return
         # Routes of included routers do not expose their methods: ask each route which
         # methods it would take for this path.
         methods = {m for m in CANDIDATE_METHODS if self._matches(scope, m)}
         if not methods:  # no such path: the router's 404
             await self.app(scope, receive, send)
             return
+        if "GET" in methods:
+            methods.add("HEAD")
         allow = ", ".join(sorted(methods | {"OPTIONS"}))
         if scope["method"] == "OPTIONS":
             response: Response = Response(status_code=NO_CONTENT, headers={"Allow": allow})
@@ -68,6 +77,17 @@ class AllowedMethods:
                 headers={"Allow": allow},
             )
         await response(scope, receive, send)
+
+
+def _without_body(send: Send) -> Send:
+    """``send`` with every body chunk emptied: the answer to a ``HEAD``."""
+
+    async def send_head(message: Message) -> None:
+        if message["type"] == "http.response.body":
+            message = {**message, "body": b""}
+        await send(message)
+
+    return send_head
 
 
 def install_allowed_methods(app: FastAPI) -> None:
