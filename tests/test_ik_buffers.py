@@ -203,3 +203,60 @@ def test_the_small_n_loop_keeps_the_closed_forms_signed_zeros(alpha_deg):
     zeros = want == 0.0
     assert zeros.sum() >= 3  # the home pose's
     assert np.array_equal(np.signbit(theta[0][zeros]), np.signbit(want[zeros]))
+
+
+def _cube_and_near_axis_rotations(a: float) -> np.ndarray:
+    """Exact rotations and poses at the edge of "on axis 1": the 24 rotations of the cube
+    (exact zeros and angles of +-pi in the joint angles), and poses whose ``R e_x`` (P3) lies
+    1e-5, 1e-7, 1e-9 and 1e-12 rad from axis 1 (1 - k^2 above or below the on-axis limit
+    AXIS_DEGENERACY_TOL^2, or 0 in double while ``q x w1`` is not), each turned about e_x."""
+    import itertools
+
+    from scipy.spatial.transform import Rotation
+
+    from yanarm_core import mechanism_axes
+
+    cube = []
+    for perm in itertools.permutations(range(3)):
+        for signs in itertools.product([1.0, -1.0], repeat=3):
+            P = np.zeros((3, 3))
+            P[range(3), perm] = signs
+            if np.linalg.det(P) > 0:
+                cube.append(P)
+    w1 = mechanism_axes(a)[0]
+    to_w1 = Rotation.align_vectors([w1], [[1.0, 0.0, 0.0]])[0]
+    normal = np.cross(w1, [0.0, 1.0, 0.0])
+    normal /= np.linalg.norm(normal)
+    near = [
+        (
+            Rotation.from_rotvec(normal * eps) * to_w1 * Rotation.from_rotvec([phi, 0.0, 0.0])
+        ).as_matrix()
+        for eps in (1e-5, 1e-7, 1e-9, 1e-12, 0.0)
+        for phi in (0.0, 0.7, -2.1, np.pi)
+    ]
+    return np.concatenate([np.array(cube), np.array(near)])
+
+
+@pytest.mark.parametrize("alpha_deg", [72.0, 90.0, 120.0])
+def test_large_batches_of_exact_and_near_axis_rotations_are_the_closed_form_to_the_bit(alpha_deg):
+    """The buffered path of a large batch against the closed form on the poses where its
+    special cases act: on axis 1, the interval's closing of -pi to +pi, the sign of zero.
+    Compared as bits (``view(uint64)``), which tells -0.0 from 0.0."""
+    _check_special_rotations_bitwise(np.radians(alpha_deg))
+
+
+@pytest.mark.parametrize("alpha_deg", [72.0, 90.0, 120.0])
+def test_the_compiled_path_on_exact_and_near_axis_rotations_to_the_bit(compiled_ik, alpha_deg):
+    _check_special_rotations_bitwise(np.radians(alpha_deg))
+
+
+def _check_special_rotations_bitwise(a: float) -> None:
+    special = _cube_and_near_axis_rotations(a)
+    R = np.tile(special, (IK_CHUNK // len(special) + 1, 1, 1))
+    assert len(R) > IK_CHUNK
+    got = solve_ik(a, R)
+    want, reach = _ik_closed_form(np.asarray(a), special)
+    tiled = np.tile(want, (len(R) // len(special), 1, 1))
+    assert np.array_equal(got.theta.view(np.uint64), tiled.view(np.uint64))
+    assert np.array_equal(got.reachable, np.tile(reach, len(R) // len(special)))
+    assert (want == np.pi).any() and not (want <= -np.pi).any()  # the interval (-pi, pi]
