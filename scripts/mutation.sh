@@ -40,4 +40,4 @@ export YANARM_TEST_SDF_CACHE="$PWD/mutants/sdf-cache"
 unset PYTHONPATH  # mutmut puts its mutated copy first on the path; nothing may shadow it
 # shellcheck disable=SC2086  # one argument per glob
 nice -n 19 "$MUTMUT" run --max-children "$CHILDREN" $globs || true
-"$PY" scripts/mutation_table.py $globs
+"$PY" scripts/mutation_table.py --judged docs/TESTING.md $globs

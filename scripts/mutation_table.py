@@ -30,7 +30,7 @@ SURVIVED = {0}
 NO_TESTS = {5, 33}
 #: A judged mutant in the file: ``module`` in backticks opens an entry; ``x_f__mutmut_N`` names
 #: a mutant of it, ``_N`` another mutant of the function named last.
-_MODULE = re.compile(r"^- `((?:yanarm_core|app)\.[\w.]+)`")
+_MODULE = re.compile(r"^- `([A-Za-z_][\w.]*)`")
 _NAME = re.compile(r"`(x[^`\s]*__mutmut_\d+|_\d+)`")
 
 
