@@ -43,8 +43,9 @@ CHROMIUM_ARGS = (
     "--no-first-run",
 )
 #: URL parameters of the viser client: a fixed device-pixel ratio (viser otherwise lowers it
-#: while the software renderer is slow, so frames would differ) and no logo over the scene.
-VIEWER_QUERY = "?fixedDpr=1&hideViserLogo"
+#: while the software renderer is slow, so frames would differ; ``{dpr}``, 1 for a snapshot)
+#: and no logo over the scene.
+VIEWER_QUERY = "?fixedDpr={dpr:g}&hideViserLogo"
 #: The readout's first cell (viewer README: ``| AR_op | 432.84 deg |``): once it is on the
 #: page the design has been computed and sent.
 READY_CELL = re.compile(r"^\s*AR_op\s*$")
@@ -106,14 +107,18 @@ def launch_chromium(playwright: Playwright) -> Browser:
     return playwright.chromium.launch(executable_path=require_chromium(), args=list(CHROMIUM_ARGS))
 
 
-def viewer_url(base_url: str) -> str:
-    """The page URL for a server's base URL (``http://host:port/``)."""
-    return base_url.rstrip("/") + "/" + VIEWER_QUERY
+def viewer_url(base_url: str, dpr: float = 1.0) -> str:
+    """The page URL for a server's base URL (``http://host:port/``), its 3-D scene drawn at
+    ``dpr`` device pixels per CSS pixel."""
+    return base_url.rstrip("/") + "/" + VIEWER_QUERY.format(dpr=dpr)
 
 
-def open_viewer(page: Page, base_url: str, timeout_s: float = PAGE_TIMEOUT_S) -> None:
-    """Load the viewer and wait until it is connected and shows the readout."""
-    page.goto(viewer_url(base_url), timeout=timeout_s * 1000)
+def open_viewer(
+    page: Page, base_url: str, timeout_s: float = PAGE_TIMEOUT_S, dpr: float = 1.0
+) -> None:
+    """Load the viewer (scene at ``dpr``, :func:`viewer_url`) and wait until it is connected
+    and shows the readout."""
+    page.goto(viewer_url(base_url, dpr), timeout=timeout_s * 1000)
     page.wait_for_selector("canvas", timeout=timeout_s * 1000)
     readout_cell(page).wait_for(state="attached", timeout=timeout_s * 1000)
     hide_notifications(page)

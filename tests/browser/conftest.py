@@ -34,6 +34,19 @@ REQUIRE_BROWSER_ENV = "YANARM_REQUIRE_BROWSER"
 UPDATE_TIMEOUT_S = 90.0
 #: Viewport of every test page (pixels); the image snapshots are taken at this size.
 VIEWPORT = {"width": 880, "height": 560}
+#: Device pixels per CSS pixel of the test pages' 3-D scene. Software WebGL's frames cost in
+#: proportion to the pixels drawn, and an open page draws about once a second, so a quarter
+#: of the pixels halves the browser tests (measured: the viewer module 194 s at 1, 96 s at
+#: 0.5); the page's layout, text and colours are the same, and each scene item still covers
+#: hundreds of pixels. The snapshot command is tested at its own ratio, 1.
+TEST_DPR = 0.5
+
+
+def open_test_viewer(page, base_url: str) -> None:
+    """:func:`app.snapshot.open_viewer` at the tests' :data:`TEST_DPR`."""
+    open_viewer(page, base_url, dpr=TEST_DPR)
+
+
 #: Playwright's wait for one page action (ms): software WebGL on a loaded 2-core machine can
 #: hold the page's main thread for over a minute between frames (measured: 48 and 75 s).
 ACTION_TIMEOUT_MS = 180_000
@@ -78,7 +91,7 @@ def viewer_pages(browser, web_server: BackgroundServer) -> Iterator[Callable[[st
         if name not in pages:
             context = new_test_context(browser)
             page = context.new_page()
-            open_viewer(page, web_server.url)
+            open_test_viewer(page, web_server.url)
             pages[name] = (context, page)
         return pages[name][1]
 
@@ -132,6 +145,6 @@ def second_viewer(
     """
     context = new_test_context(browser)
     page = context.new_page()
-    open_viewer(page, web_server.url)
+    open_test_viewer(page, web_server.url)
     yield _showing_default_design(page, api)
     context.close()

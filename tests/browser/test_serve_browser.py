@@ -16,9 +16,7 @@ import sys
 import httpx
 import pytest
 
-from app.snapshot import open_viewer
-
-from .conftest import VIEWPORT
+from .conftest import VIEWPORT, open_test_viewer
 from .viewer_page import mechanism_pixel_counts, png_array, warm_fraction
 
 pytestmark = pytest.mark.browser
@@ -35,7 +33,7 @@ def test_serve_stops_cleanly_with_a_viewer_connected(browser, sdf_cache_dir) -> 
     try:
         url = re.search(r"(http://\S+/)", proc.stdout.readline()).group(1)
         context = browser.new_context(viewport=VIEWPORT)
-        open_viewer(context.new_page(), url)
+        open_test_viewer(context.new_page(), url)
         assert httpx.get(url + "api/health").json()["viewers"] == 1
         proc.send_signal(signal.SIGTERM)
         code = proc.wait(timeout=10)  # the graceful shutdown gives viewers 2 s at most

@@ -25,14 +25,14 @@ import viser
 from app.snapshot import (
     SNAPSHOT_MAX_DIFFERING,
     clip_region,
-    open_viewer,
     readout_ar_op,
     settled_screenshot,
 )
 from app.viewer.controls import ALPHA_LABEL
+from app.viewer.explorer import FIRST_VIEW
 from app.web import PAGE_TITLE
 
-from .conftest import VIEWPORT
+from .conftest import VIEWPORT, open_test_viewer
 from .viewer_page import (
     alpha_after_drag,
     differing_fraction,
@@ -83,7 +83,7 @@ def test_health_counts_a_browser_joining_and_leaving(
     before = viewers()
     context = browser.new_context(viewport=VIEWPORT)
     try:
-        open_viewer(context.new_page(), web_server.url)
+        open_test_viewer(context.new_page(), web_server.url)
         assert wait_until(lambda: viewers() == before + 1), viewers()
     finally:
         context.close()
@@ -157,12 +157,17 @@ def test_a_reload_shows_the_current_design(viewer, api: httpx.Client, web_server
     assert api.put("/api/design", json={"alpha_deg": 95.0, "preset": "adl-namdari"}).is_success
     body = api.post("/api/evaluate", json={"alpha_deg": 95.0, "preset": "adl-namdari"}).json()
     expected = f"{body['best']['ar_op_deg']:.2f} deg"
-    open_viewer(page, web_server.url)  # a fresh load of the page
+    open_test_viewer(page, web_server.url)  # a fresh load of the page
     assert slider_value(page, ALPHA_LABEL) == 95.0
     assert wait_for_ar_op(page, expected) == expected
 
 
 def test_default_view_matches_the_snapshot(viewer, api: httpx.Client) -> None:
+    # The first view, chosen again with its button: the page's camera is the server's fit to
+    # the window as the browser reports it, not whatever an earlier test or the page's first
+    # camera report left (the first fit depends on when the browser first reports its size).
+    viewer.get_by_role("button", name=FIRST_VIEW, exact=True).click()
+    viewer.mouse.move(1, 1)  # no tooltip over the page
     png = settled_screenshot(viewer)
     path = SNAPSHOT_DIR / "default-design.png"
     if os.environ.get(UPDATE_ENV) == "1":
