@@ -243,7 +243,11 @@ def test_links_off_the_grid_take_the_exact_distance_of_their_samples(tmp_path, b
     # it, so JL comes from the exact distances; the reference: trimesh at the same samples.
     small = clearance_field(default_body(), cache_dir=tmp_path, half_extent=0.05, resolution=12)
     poses = preset_pose_set("aaos")
-    designs = [(72.0, -20.0, 30.0), (72.0, -90.0, 0.0), (95.0, 10.0, -10.0)]  # clear, clear, in
+    # clear, in, clear, clear; the second of each chunk of two has a link angle of its own, so
+    # a design read at another index gets other arcs. The last one's first link sample,
+    # (0, 0, -0.14) m, lies straight below corners of the body's faces (the exact inside test
+    # once counted it inside: JL -89 mm)
+    designs = [(72.0, -20.0, 30.0), (95.0, 10.0, -10.0), (72.0, -90.0, 0.0), (80.0, 0.0, 0.0)]
     alpha, b1, b2 = (np.radians([d[i] for d in designs]) for i in range(3))
     iv = np.stack(
         [
@@ -255,7 +259,7 @@ def test_links_off_the_grid_take_the_exact_distance_of_their_samples(tmp_path, b
     got = swept_clearance(alpha, iv, beta1=b1, beta2=b2, field=small, chunk=2, samples=n)
     on_grid = swept_clearance(alpha, iv, beta1=b1, beta2=b2, field=body_field, samples=n)
     mesh = default_body().obstacle
-    for k in range(3):
+    for k in range(4):
         pts = ref.link_points(alpha[k], iv[k], DEFAULT_LINK_RADII_M, b1[k], b2[k], n=n)
         want = (-trimesh.proximity.signed_distance(mesh, pts)).min() - DEFAULT_TUBE_RADIUS_M
         assert got[k] == pytest.approx(want, abs=1e-9)
@@ -264,4 +268,4 @@ def test_links_off_the_grid_take_the_exact_distance_of_their_samples(tmp_path, b
             alpha[k], iv[k], beta1=b1[k], beta2=b2[k], field=small, refine=False, samples=n
         )
         assert one.jl_m == pytest.approx(want, abs=1e-9)
-    assert got[0] > 0 and got[2] < 0
+    assert got[0] > 0 and got[1] < 0 and got[2] > 0 and got[3] > 0

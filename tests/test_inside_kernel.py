@@ -7,6 +7,7 @@ those of the embree-signed field to 1e-12."""
 from __future__ import annotations
 
 import threading
+import types
 
 import numpy as np
 import pytest
@@ -166,3 +167,40 @@ def test_threads_share_one_kernel_without_a_lock(field):
         t.join()
     assert not any(bad)
     assert inside_points.signatures  # compiled (numba) and loaded
+
+
+def _exact_degenerate_cases():
+    """Meshes and points whose +Z ray runs exactly through an edge or a corner of the faces'
+    projections, with the answer known without any ray: a UV sphere's poles lie on the z
+    axis (points on it, inside and out); a box's faces are split along their diagonals
+    (points under a diagonal, under a corner, under an edge)."""
+    import trimesh
+
+    sphere = trimesh.creation.uv_sphere(radius=1.0)
+    z = np.array([-2.0, -0.99, -0.5, 0.0, 0.5, 0.99, 2.0])
+    on_axis = np.stack([np.zeros_like(z), np.zeros_like(z), z], axis=1)
+    yield "sphere", sphere, on_axis, np.abs(z) < 1.0
+    box = trimesh.creation.box(extents=(1.0, 1.0, 1.0))
+    xy = [(0.0, 0.0), (0.1, 0.1), (-0.2, 0.2), (0.5, 0.5), (0.5, 0.0), (0.25, -0.25)]
+    pts = np.array([(x, y, h) for x, y in xy for h in (-0.7, -0.2, 0.0, 0.3, 0.7)])
+    yield "box", box, pts, np.all(np.abs(pts) < 0.5, axis=1)
+
+
+@pytest.mark.parametrize("case", ["sphere", "box"])
+def test_rays_through_edges_and_corners_count_one_face(case):
+    """Counting only points strictly inside a face's projection missed every face at an edge
+    or a corner: the sphere's centre came out outside, (0, 0, -2) inside. The kernel and its
+    NumPy reference decide such rays as for a point moved by (eps, eps^2)."""
+    name, mesh, points, expected = next(c for c in _exact_degenerate_cases() if c[0] == case)
+    np.testing.assert_array_equal(InsideTest(mesh.triangles)(points), expected)
+    arrays = cn.ObstacleArrays(np.asarray(mesh.vertices), np.asarray(mesh.faces))
+    reference = cn.ArrayField(types.SimpleNamespace(content_hash=name), arrays).inside(points)
+    np.testing.assert_array_equal(reference, expected)
+
+
+def test_a_point_straight_below_the_shoulder_is_outside_the_default_body(body, field):
+    # (0, 0, -0.14) m is the first sample of link 1 at beta = 0 (r1 on axis 1): its +Z ray
+    # runs through corners of the body's faces; trimesh's embree agrees it is outside.
+    p = np.array([[-1.47451495e-17, 0.0, -0.14]])
+    assert not embree_inside(body, p)[0]
+    assert field.exact_sign(p)[0] == 1.0

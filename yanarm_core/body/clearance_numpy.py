@@ -229,9 +229,10 @@ class ArrayField:
         The winding number of a closed mesh about a point is the signed count of the faces
         that a ray from it crosses (each closed shell adds +-1 inside it, 0 outside), as
         embree's ray parity in ``mesh.contains``. The ray here is +Z: a face counts where
-        the point's (x, y) lies strictly inside the face's projection (its three edge
-        functions of the sign of its projected area) and the face lies above the point; its
-        sign is that of the projected area. Faces seen edge-on (zero projected area) are
+        the point's (x, y) lies inside the face's projection (its three edge functions of
+        the sign of its projected area; a point on an edge or a corner as if moved by
+        ``(eps, eps^2)``, ``inside_kernel`` module doc) and the face lies above the point;
+        its sign is that of the projected area. Faces seen edge-on (zero projected area) are
         never crossed by the ray.
         """
         p = np.asarray(points, dtype=float).reshape(-1, 3)
@@ -254,7 +255,14 @@ class ArrayField:
             ]
             area = e[0] + e[1] + e[2]
             s = np.sign(area)
-            crossed = (e[0] * s > 0) & (e[1] * s > 0) & (e[2] * s > 0)
+            crossed = s != 0
+            for i in range(3):
+                dx, dy = fx[:, (i + 1) % 3] - fx[:, i], fy[:, (i + 1) % 3] - fy[:, i]
+                # e_i's sign at the point moved by (eps, eps^2): e_i's, else -dy's, else dx's
+                side = np.where(
+                    e[i] != 0, np.sign(e[i]), np.where(dy != 0, -np.sign(dy), np.sign(dx))
+                )
+                crossed &= side == s
             with np.errstate(divide="ignore", invalid="ignore"):
                 zf = (e[1] * z[fi, 0] + e[2] * z[fi, 1] + e[0] * z[fi, 2]) / area
             crossed &= zf > q[pi, 2]

@@ -4,8 +4,8 @@ The formula is that of :meth:`~yanarm_core.body.clearance_numpy.ArrayField.insid
 NumPy reference (``tests/test_inside_kernel.py`` checks the two bit for bit, and both against
 embree's ``mesh.contains``): the winding number of a closed mesh about a point is the signed
 count of the faces that a ray from it crosses (each closed shell adds +-1 inside it, 0
-outside). The ray is +Z. A face counts where the point's (x, y) lies strictly inside the
-face's projection, i.e. its three edge functions
+outside). The ray is +Z. A face counts where the point's (x, y) lies inside the face's
+projection, i.e. its three edge functions
 
     e_i = (x_{i+1} - x_i) (p_y - y_i) - (y_{i+1} - y_i) (p_x - x_i),   i = 0, 1, 2,
 
@@ -13,6 +13,14 @@ have the sign of the projected area ``A = e_0 + e_1 + e_2``, and the face's heig
 point, ``z_f = (e_1 z_0 + e_2 z_1 + e_0 z_2) / A`` (barycentric weights e_{i+1} / A of the
 corners), is above it; the face adds ``sign(A)``. Faces seen edge-on (``A = 0``) are never
 crossed. The point is inside where the count is odd.
+
+A ray through an edge or a corner of the projection (``e_i = 0``: a point straight below a
+mesh's pole, or under the diagonal of a box's face) is decided as for the point moved by
+``(eps, eps^2)``, ``eps -> 0`` (simulation of simplicity, Edelsbrunner & Muecke, ACM Trans.
+Graph. 9 (1990) 66-104): ``e_i`` then has the sign of ``-(y_{i+1} - y_i)``, or of
+``x_{i+1} - x_i`` for an edge along x (:func:`_side`). The moved point lies on no edge, so
+the ray crosses exactly one of the faces that meet there, where counting only points
+strictly inside missed them all and got the parity wrong.
 
 Speed: a point only tests the faces listed in its cell of a uniform grid over the mesh's
 (x, y) bounding box. A face is listed in every cell its projected bounding box overlaps, so
@@ -45,6 +53,19 @@ def _cell(v, lo, inv_h, n):
     """Cell index of coordinate ``v``: monotone non-decreasing in ``v``, clamped to the grid."""
     c = int(math.floor((v - lo) * inv_h))
     return min(max(c, 0), n - 1)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _side(e, dx, dy):
+    """Sign of the edge function ``e`` of an edge of direction ``(dx, dy)`` at the point
+    moved by ``(eps, eps^2)`` (module doc): ``e``'s own sign, else ``-dy``'s, else ``dx``'s."""
+    if e != 0.0:
+        return 1.0 if e > 0.0 else -1.0
+    if dy != 0.0:
+        return -1.0 if dy > 0.0 else 1.0
+    if dx != 0.0:
+        return 1.0 if dx > 0.0 else -1.0
+    return 0.0
 
 
 @njit(cache=True, nogil=True)
@@ -82,7 +103,11 @@ def inside_points(points, fx, fy, fz, box, cell_start, cell_faces, grid):
                 s = -1.0
             else:
                 continue  # edge-on: never crossed (the reference's sign 0)
-            if not (e0 * s > 0.0 and e1 * s > 0.0 and e2 * s > 0.0):
+            if not (
+                _side(e0, bx - ax, by - ay) == s
+                and _side(e1, cx - bx, cy - by) == s
+                and _side(e2, ax - cx, ay - cy) == s
+            ):
                 continue
             zf = (e1 * fz[f, 0] + e2 * fz[f, 1] + e0 * fz[f, 2]) / area
             if zf > qz:
