@@ -131,6 +131,7 @@ def test_unrefined_jl_of_a_colliding_design_is_every_samples_minimum(
     d = map_coordinates(
         g.values.astype(float), ((pts - g.origin) / g.spacing).T, order=1, mode="nearest"
     )
+    raw = d.copy()
     near = np.abs(d) < g.spacing
     inside = body_field.mesh.contains(pts[near])  # trimesh's ray test, not the kernel
     d[near] = np.where(inside, -1.0, 1.0) * np.abs(d[near])
@@ -151,6 +152,14 @@ def test_unrefined_jl_of_a_colliding_design_is_every_samples_minimum(
     assert (c.link == "link1") == (int(np.argmin(d)) < m1) or d[:m1].min() == pytest.approx(
         d[m1:].min(), abs=1e-9
     )
+    # The mount maps' measure (swept_clearance): the grid's smallest value over the samples,
+    # its sign fixed by the inside test at that one sample if it lies within a spacing.
+    k = int(np.argmin(raw))
+    want = raw[k]
+    if abs(want) < g.spacing:
+        want = (-1.0 if body_field.mesh.contains(pts[k : k + 1])[0] else 1.0) * abs(want)
+    mapped = swept_clearance(a, iv[None], beta1=b1, beta2=b2, field=body_field)
+    assert mapped[0] == pytest.approx(want - TUBE, abs=1e-6)
 
 
 def test_batched_jl_equals_one_design_at_a_time(body_field):
