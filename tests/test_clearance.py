@@ -277,4 +277,9 @@ def test_links_off_the_grid_take_the_exact_distance_of_their_samples(tmp_path, b
             alpha[k], iv[k], beta1=b1[k], beta2=b2[k], field=small, refine=False, samples=n
         )
         assert one.jl_m == pytest.approx(want, abs=1e-9)
+        # its points are those of the smallest sample: JL + tube apart
+        gap = np.linalg.norm(one.body_point_j - one.mechanism_point_j)
+        assert gap == pytest.approx(abs(one.jl_m), abs=1e-9)
+        refined = design_clearance(alpha[k], iv[k], beta1=b1[k], beta2=b2[k], field=small)
+        assert refined.jl_m <= want + 1e-9  # refining between the samples finds no larger JL
     assert got[0] > 0 and got[1] < 0 and got[2] > 0 and got[3] > 0
