@@ -10,8 +10,8 @@ some test executes.
 With ``--judged FILE`` (``docs/TESTING.md``) the survivors that file judges equivalent (the
 mutant names in its "Survivors, judged" list before "OPEN, by module:") are counted apart,
 and the table adds the kill rate of the non-equivalent mutants; survivors it does not judge
-are listed as open, and names it judges that this run killed or does not have are printed as
-stale, so the file can be brought up to date.
+are listed as open, and names it judges that this run killed or does not have (not the ones
+it has not run yet) are printed as stale, so the file can be brought up to date.
 
 Usage: ``python scripts/mutation_table.py [--judged FILE] [MODULE_GLOB ...]`` from the
 repository root.
@@ -60,13 +60,14 @@ def judged_equivalent(text: str) -> set[str]:
 
 def summarise(patterns: list[str], equivalent: set[str]) -> tuple[list[tuple], list[str], set]:
     """The table's rows, the open survivors, and the judged names that are not survivors."""
-    rows, survivors, every_survivor = [], [], set()
+    rows, survivors, every_survivor, unrun = [], [], set(), set()
     for meta in sorted(Path("mutants").rglob("*.py.meta")):
         module = module_of(meta)
         codes = json.loads(meta.read_text())["exit_code_by_key"]
         if patterns:
             codes = {k: c for k, c in codes.items() if _matches(k, patterns)}
         checked = {k: c for k, c in codes.items() if c is not None}
+        unrun.update(k for k, c in codes.items() if c is None)
         if not checked:
             continue
         killed = sum(c in KILLED for c in checked.values())
@@ -78,7 +79,8 @@ def summarise(patterns: list[str], equivalent: set[str]) -> tuple[list[tuple], l
         rows.append((module, len(codes), not_run, killed, len(survived), same, no_tests, other))
         survivors += [k for k in survived if k not in equivalent]
         every_survivor.update(survived)
-    stale = {k for k in equivalent if _matches(k, patterns)} - every_survivor
+    # judged names this run killed, or has no mutant of (not those it did not run yet)
+    stale = {k for k in equivalent if _matches(k, patterns)} - every_survivor - unrun
     return rows, survivors, stale
 
 
@@ -120,7 +122,7 @@ def main(argv: list[str]) -> int:
         for name in survivors:
             print(f"- `{name}`")
     if stale and equivalent:
-        print(f"\n{len(stale)} judged equivalent but not survivors of this run:", file=sys.stderr)
+        print(f"\n{len(stale)} judged equivalent but killed or absent here:", file=sys.stderr)
         for name in sorted(stale):
             print(f"  {name}", file=sys.stderr)
     return 0
