@@ -234,12 +234,12 @@ def test_chunked_large_batches_equal_small_ones(monkeypatch):
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"alpha2": math.radians(179.95)}, "alpha2: expected a link angle in"),
-        ({"alpha2": 0.0}, "alpha2: expected a link angle in"),
-        ({"alpha2": float("nan")}, "alpha2"),
-        ({"beta1": float("inf")}, "beta1"),
-        ({"beta2": float("nan")}, "beta2"),
-        ({"beta2": np.array([0.0, np.nan])}, "beta2"),
+        ({"alpha2": math.radians(179.95)}, "^alpha2: expected a link angle in"),
+        ({"alpha2": 0.0}, "^alpha2: expected a link angle in"),
+        ({"alpha2": float("nan")}, "^alpha2: "),
+        ({"beta1": float("inf")}, "^beta1: "),
+        ({"beta2": float("nan")}, "^beta2: "),
+        ({"beta2": np.array([0.0, np.nan])}, "^beta2: "),
     ],
 )
 def test_bad_link_angle_and_mount_are_refused_by_name(kwargs, message):
