@@ -8,7 +8,7 @@ are mutants generated but not run yet ("not run"). The kill rate is of the mutan
 some test executes.
 
 With ``--judged FILE`` (``docs/TESTING.md``) the survivors that file judges equivalent (the
-mutant names in its "Survivors, judged" list before "OPEN, by module:") are counted apart,
+mutant names in its "Survivors, judged" list before "OPEN, by module") are counted apart,
 and the table adds the kill rate of the non-equivalent mutants; survivors it does not judge
 are listed as open, and names it judges that this run killed or does not have (not the ones
 it has not run yet) are printed as stale, so the file can be brought up to date.
@@ -42,7 +42,7 @@ def module_of(meta: Path) -> str:
 def judged_equivalent(text: str) -> set[str]:
     """The full mutant names the "Survivors, judged" list of ``text`` calls equivalent."""
     start = text.index("### Survivors, judged")
-    section = text[start : text.index("OPEN, by module:", start)]
+    section = text[start : text.index("OPEN, by module", start)]
     names: set[str] = set()
     for line in section.splitlines():
         module = _MODULE.match(line)
