@@ -306,6 +306,11 @@ class WebServer(uvicorn.Server):
         if self.should_exit:
             print("yanarm serve: second signal, exiting now", file=sys.stderr, flush=True)
             os._exit(128 + int(sig))
+        # Marked before anything is said: Python runs a handler between bytecodes, so a second
+        # signal sent once the message below is out can run this handler again inside the
+        # first call; it must find the first one recorded (it once found it not yet set and
+        # stopped gracefully, exit 0, as if it were the first).
+        self.should_exit = True
         # Said on stderr at once: the user knows the signal arrived, and that a second one
         # cuts the wait short (two signals in quick succession may reach Python as one).
         print(
@@ -314,7 +319,6 @@ class WebServer(uvicorn.Server):
         stopping = getattr(self.config.app.state, "stopping", None)
         if stopping is not None:
             stopping.set()
-        self.should_exit = True
         threading.Thread(target=_exit_after, args=(FORCE_EXIT_AFTER_S,), daemon=True).start()
 
     @contextlib.contextmanager
