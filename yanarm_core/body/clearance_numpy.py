@@ -246,22 +246,18 @@ class ArrayField:
             pi, fi = np.nonzero(hit)
             qx, qy = q[pi, 0], q[pi, 1]
             fx, fy = x[fi], y[fi]  # (m, 3) corners of the candidate faces
-            # Edge function of edge i (corner i to i+1) at the point; the weight of corner
-            # i+2 (the opposite one) times twice the projected area.
-            e = [
-                (fx[:, (i + 1) % 3] - fx[:, i]) * (qy - fy[:, i])
-                - (fy[:, (i + 1) % 3] - fy[:, i]) * (qx - fx[:, i])
-                for i in range(3)
+            # Edge function of edge i (corner i to i+1, direction (dx, dy)) at the point; the
+            # weight of corner i+2 (the opposite one) times twice the projected area.
+            edges = [
+                (fx[:, (i + 1) % 3] - fx[:, i], fy[:, (i + 1) % 3] - fy[:, i]) for i in range(3)
             ]
+            e = [dx * (qy - fy[:, i]) - dy * (qx - fx[:, i]) for i, (dx, dy) in enumerate(edges)]
             area = e[0] + e[1] + e[2]
             s = np.sign(area)
             crossed = s != 0
-            for i in range(3):
-                dx, dy = fx[:, (i + 1) % 3] - fx[:, i], fy[:, (i + 1) % 3] - fy[:, i]
+            for ei, (dx, dy) in zip(e, edges, strict=True):
                 # e_i's sign at the point moved by (eps, eps^2): e_i's, else -dy's, else dx's
-                side = np.where(
-                    e[i] != 0, np.sign(e[i]), np.where(dy != 0, -np.sign(dy), np.sign(dx))
-                )
+                side = np.where(ei != 0, np.sign(ei), np.where(dy != 0, -np.sign(dy), np.sign(dx)))
                 crossed &= side == s
             with np.errstate(divide="ignore", invalid="ignore"):
                 zf = (e[1] * z[fi, 0] + e[2] * z[fi, 1] + e[0] * z[fi, 2]) / area
